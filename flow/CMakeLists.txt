@@ -2,10 +2,10 @@
 # splatting, flow file I/O.
 set(WARPCHECK_FLOW_HEADERS
   camera_path.h commanded_motion.h dataset.h depth_image_warp.h flow_field.h flow_io.h ground_truth.h linearized_flow.h
-  motion.h splat.h)
+  motion.h splat.h vector_isa.h)
 add_library(warpcheck_flow
   camera_path.cpp commanded_motion.cpp dataset.cpp depth_image_warp.cpp flow_field.cpp flow_io.cpp ground_truth.cpp
-  linearized_flow.cpp motion.cpp splat.cpp)
+  linearized_flow.cpp motion.cpp splat.cpp vector_isa.cpp)
 add_library(warpcheck::flow ALIAS warpcheck_flow)
 set_target_properties(warpcheck_flow PROPERTIES EXPORT_NAME flow OUTPUT_NAME warpcheck_flow)
 target_include_directories(warpcheck_flow PUBLIC

@@ -1,13 +1,12 @@
 #include "depth_image_warp.h"
 
 #include <fmt/format.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <limits>
 
 #include "input_error.h"
+#include "vector_isa.h"
 
 namespace warpcheck {
 
@@ -28,11 +27,19 @@ std::vector<float> columnCoordinates(const Intrinsics& in) {
   return xs;
 }
 
-template <class Body>
-void forEachRow(int height, const Body& body) {
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
-    for (int j = rows.begin(); j != rows.end(); ++j) body(j);
-  });
+/// One row of the per-frame warp (x = xc[i], y), flow u, v out.
+[[gnu::always_inline]] inline void warpRow(int width, float f, float y, const float* p,
+                                           const float* __restrict z, const float* __restrict xc,
+                                           float* __restrict u, float* __restrict v) {
+  for (int i = 0; i < width; ++i) {
+    const float q = f / z[i];
+    const WarpTerms<float> t = warpTerms(xc[i], y, q, f, p);
+    const float C = f + t.c;
+    // Bad depth or behind the camera: a NaN reciprocal makes both flow components NaN.
+    const float r = valueOrNan(1.0f / C, positiveMask(z[i]) & positiveMask(C));
+    u[i] = t.nu * r;
+    v[i] = t.nv * r;
+  }
 }
 
 }  // namespace
@@ -82,31 +89,21 @@ void depthImageWarp(const Intrinsics& in, std::span<const float> depth, const Mo
   float p[6];
   for (size_t k = 0; k < 6; ++k) p[k] = float(motion.p[k]);
   const int width = in.width;
-  forEachRow(in.height, [&](int j) {
-    const float y = float(j + 0.5 - in.cy);
-    const size_t row = size_t(j) * size_t(width);
-    const float* __restrict z = depth.data() + row;
-    const float* __restrict xc = xs.data();
-    float* __restrict u = out.u.data() + row;
-    float* __restrict v = out.v.data() + row;
-    for (int i = 0; i < width; ++i) {
-      const float q = f / z[i];
-      const WarpTerms<float> t = warpTerms(xc[i], y, q, f, p);
-      const float C = f + t.c;
-      // Bad depth or behind the camera: a NaN reciprocal makes both flow components NaN.
-      const float r = valueOrNan(1.0f / C, positiveMask(z[i]) & positiveMask(C));
-      u[i] = t.nu * r;
-      v[i] = t.nv * r;
-    }
-  });
+  forEachRowVectorized(
+      in.height, [&](int j) __attribute__((always_inline)) {
+        const size_t row = size_t(j) * size_t(width);
+        warpRow(width, f, float(j + 0.5 - in.cy), p, depth.data() + row, xs.data(),
+                out.u.data() + row, out.v.data() + row);
+      });
 }
 
 namespace {
 
 /// (N_u, N_v, c) of one row at motion m (linear in m). Invalid depth gives NaN state.
-void initialTerms(int width, float y, float f, const float* m, const float* __restrict z,
-                  const float* __restrict xc, float* __restrict nu, float* __restrict nv,
-                  float* __restrict c) {
+[[gnu::always_inline]] inline void initialTerms(int width, float y, float f, const float* m,
+                                                const float* __restrict z,
+                                                const float* __restrict xc, float* __restrict nu,
+                                                float* __restrict nv, float* __restrict c) {
   for (int i = 0; i < width; ++i) {
     const float q = valueOrNan(f / z[i], positiveMask(z[i]));
     const WarpTerms<float> t = warpTerms(xc[i], y, q, f, m);
@@ -145,18 +142,19 @@ void IncrementalDepthImageWarp::reset(const Intrinsics& in, std::span<const floa
   const bool accelerated = accelerated_;
   // Initial state and deltas: the terms are linear in p, so the delta of a frame step is the
   // terms evaluated at dp (resp. ddp) itself. Float, like the per-frame warp.
-  forEachRow(in.height, [&](int j) {
-    const float y = float(j + 0.5 - in.cy);
-    const size_t row = size_t(j) * size_t(width);
-    initialTerms(width, y, f, p, depth.data() + row, xs.data(), nu_.data() + row,
-                 nv_.data() + row, c_.data() + row);
-    initialTerms(width, y, f, d, depth.data() + row, xs.data(), dnu_.data() + row,
-                 dnv_.data() + row, dc_.data() + row);
-    if (accelerated) {
-      initialTerms(width, y, f, dd, depth.data() + row, xs.data(), ddnu_.data() + row,
-                   ddnv_.data() + row, ddc_.data() + row);
-    }
-  });
+  forEachRowVectorized(
+      in.height, [&](int j) __attribute__((always_inline)) {
+        const float y = float(j + 0.5 - in.cy);
+        const size_t row = size_t(j) * size_t(width);
+        initialTerms(width, y, f, p, depth.data() + row, xs.data(), nu_.data() + row,
+                     nv_.data() + row, c_.data() + row);
+        initialTerms(width, y, f, d, depth.data() + row, xs.data(), dnu_.data() + row,
+                     dnv_.data() + row, dc_.data() + row);
+        if (accelerated) {
+          initialTerms(width, y, f, dd, depth.data() + row, xs.data(), ddnu_.data() + row,
+                       ddnv_.data() + row, ddc_.data() + row);
+        }
+      });
 }
 
 Motion IncrementalDepthImageWarp::motionAt(int k) const {
@@ -166,9 +164,12 @@ Motion IncrementalDepthImageWarp::motionAt(int k) const {
 namespace {
 
 /// Frame k from the state (u = N_u / (f + c)), then the state stepped to frame k + 1.
-void writeAndStep(int n, float f, float* __restrict nu, float* __restrict nv,
-                  float* __restrict c, const float* __restrict dnu, const float* __restrict dnv,
-                  const float* __restrict dc, float* __restrict u, float* __restrict v) {
+[[gnu::always_inline]] inline void writeAndStep(int n, float f, float* __restrict nu,
+                                                float* __restrict nv, float* __restrict c,
+                                                const float* __restrict dnu,
+                                                const float* __restrict dnv,
+                                                const float* __restrict dc, float* __restrict u,
+                                                float* __restrict v) {
   for (int i = 0; i < n; ++i) {
     const float C = f + c[i];
     const float r = valueOrNan(1.0f / C, positiveMask(C));  // behind the camera → NaN flow
@@ -181,9 +182,9 @@ void writeAndStep(int n, float f, float* __restrict nu, float* __restrict nv,
 }
 
 /// a += b for three arrays (the second difference under acceleration).
-void addInto(int n, float* __restrict a0, float* __restrict a1, float* __restrict a2,
-             const float* __restrict b0, const float* __restrict b1,
-             const float* __restrict b2) {
+[[gnu::always_inline]] inline void addInto(int n, float* __restrict a0, float* __restrict a1,
+                                           float* __restrict a2, const float* __restrict b0,
+                                           const float* __restrict b1, const float* __restrict b2) {
   for (int i = 0; i < n; ++i) {
     a0[i] += b0[i];
     a1[i] += b1[i];
@@ -198,16 +199,17 @@ void IncrementalDepthImageWarp::next(FlowField& out) {
   const float f = float(intrinsics_.fx);
   const int width = intrinsics_.width;
   const bool accelerated = accelerated_;
-  forEachRow(intrinsics_.height, [&](int j) {
-    const size_t row = size_t(j) * size_t(width);
-    writeAndStep(width, f, nu_.data() + row, nv_.data() + row, c_.data() + row,
-                 dnu_.data() + row, dnv_.data() + row, dc_.data() + row, out.u.data() + row,
-                 out.v.data() + row);
-    if (accelerated) {
-      addInto(width, dnu_.data() + row, dnv_.data() + row, dc_.data() + row,
-              ddnu_.data() + row, ddnv_.data() + row, ddc_.data() + row);
-    }
-  });
+  forEachRowVectorized(
+      intrinsics_.height, [&](int j) __attribute__((always_inline)) {
+        const size_t row = size_t(j) * size_t(width);
+        writeAndStep(width, f, nu_.data() + row, nv_.data() + row, c_.data() + row,
+                     dnu_.data() + row, dnv_.data() + row, dc_.data() + row, out.u.data() + row,
+                     out.v.data() + row);
+        if (accelerated) {
+          addInto(width, dnu_.data() + row, dnv_.data() + row, dc_.data() + row, ddnu_.data() + row,
+                  ddnv_.data() + row, ddc_.data() + row);
+        }
+      });
   ++frame_;
 }
 

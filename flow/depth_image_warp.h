@@ -9,10 +9,9 @@
 ///   C = Ωx y − Ωy x + f + Tz f/Z
 /// and the flow is (x' − x, y' − y). Z = +inf (sky) makes the translation terms vanish
 /// (f/Z = 0); C ≤ 0 (the point ends up behind the camera) and Z ≤ 0 or NaN give NaN flow.
-#include <glm/glm.hpp>
-
 #include <bit>
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <limits>
 #include <span>
 #include <vector>
@@ -27,13 +26,14 @@ namespace detail {
 /// The motion-dependent parts of paper eq. 4 (A = x + a, B = y + b, C = f + c) and the flow
 /// numerators N_u = f A − x C = f a − x c, N_v = f b − y c (so u = x' − x = N_u / C). All of
 /// them are linear in p (zero at p = 0), which the incremental forms rely on. q = f/Z (0 for
-/// sky); p in DESIGN.md §3 order. Inline so the dense loops vectorise.
+/// sky); p in DESIGN.md §3 order. Always inline: the dense loops vectorise, and compile for
+/// the vector ISA of their caller (vector_isa.h).
 template <class T>
 struct WarpTerms {
   T a, b, c, nu, nv;
 };
 template <class T>
-inline WarpTerms<T> warpTerms(T x, T y, T q, T f, const T* p) {
+[[gnu::always_inline]] inline WarpTerms<T> warpTerms(T x, T y, T q, T f, const T* p) {
   WarpTerms<T> t;
   t.a = -p[5] * y + f * p[4] + p[0] * q;
   t.b = p[5] * x - f * p[3] + p[1] * q;
@@ -47,9 +47,11 @@ inline WarpTerms<T> warpTerms(T x, T y, T q, T f, const T* p) {
 // the default -ftrapping-math GCC then refuses to if-convert (vectorise) the per-pixel select.
 // An integer compare of the bits is exception-free: a float is > 0 (or +inf, or a NaN with
 // clear sign, which propagates NaN anyway) exactly when its bits as int32 are > 0.
-inline int32_t positiveMask(float x) { return -int32_t(std::bit_cast<int32_t>(x) > 0); }
+[[gnu::always_inline]] inline int32_t positiveMask(float x) {
+  return -int32_t(std::bit_cast<int32_t>(x) > 0);
+}
 /// `value` where `mask` is all ones, NaN where it is zero.
-inline float valueOrNan(float value, int32_t mask) {
+[[gnu::always_inline]] inline float valueOrNan(float value, int32_t mask) {
   constexpr int32_t kNanBits = std::bit_cast<int32_t>(std::numeric_limits<float>::quiet_NaN());
   return std::bit_cast<float>((std::bit_cast<int32_t>(value) & mask) | (kNanBits & ~mask));
 }

@@ -376,36 +376,15 @@ __attribute__((target("avx512f,avx512dq"))) bool groundTruthRowAvx512(
 }
 #endif
 
-bool cpuHasAvx2() {
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
-
-bool cpuHasAvx512() {
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
-#else
-  return false;
-#endif
-}
-
-/// The kernel asked for; Best is the widest this CPU runs (same results either way).
-RowFunction groundTruthRowFunction(detail::GroundTruthKernel kernel) {
-  using detail::GroundTruthKernel;
-  if (!detail::groundTruthKernelAvailable(kernel)) {
+/// The row kernel for `isa` (Best: activeVectorIsa()); all give the same results.
+RowFunction groundTruthRowFunction(VectorIsa isa) {
+  if (!vectorIsaAvailable(isa)) {
     throw RuntimeFailure("groundTruthFlow: the requested vector kernel is not available here");
   }
+  if (isa == VectorIsa::Best) isa = activeVectorIsa();
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  if (kernel == GroundTruthKernel::Avx512 ||
-      (kernel == GroundTruthKernel::Best && cpuHasAvx512())) {
-    return groundTruthRowAvx512;
-  }
-  if (kernel == GroundTruthKernel::Avx2 || (kernel == GroundTruthKernel::Best && cpuHasAvx2())) {
-    return groundTruthRowAvx2;
-  }
+  if (isa == VectorIsa::Avx512) return groundTruthRowAvx512;
+  if (isa == VectorIsa::Avx2) return groundTruthRowAvx2;
 #endif
   return groundTruthRowSse2;
 }
@@ -425,24 +404,12 @@ void ensureAllocated(FlowField& out, int width, int height) {
 
 }  // namespace
 
-bool detail::groundTruthKernelAvailable(GroundTruthKernel kernel) {
-  switch (kernel) {
-    case GroundTruthKernel::Avx2:
-      return cpuHasAvx2();
-    case GroundTruthKernel::Avx512:
-      return cpuHasAvx512();
-    default:
-      return true;
-  }
-}
-
 void groundTruthFlow(const Intrinsics& intr, std::span<const float> baseDepth,
                      const glm::dmat4& targetFromBase, FlowField& out) {
-  detail::groundTruthFlowWith(detail::GroundTruthKernel::Best, intr, baseDepth, targetFromBase,
-                              out);
+  detail::groundTruthFlowWith(VectorIsa::Best, intr, baseDepth, targetFromBase, out);
 }
 
-void detail::groundTruthFlowWith(GroundTruthKernel kernel, const Intrinsics& intr,
+void detail::groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr,
                                  std::span<const float> baseDepth, const glm::dmat4& targetFromBase,
                                  FlowField& out) {
   checkDepthSize(intr, baseDepth);
@@ -452,7 +419,7 @@ void detail::groundTruthFlowWith(GroundTruthKernel kernel, const Intrinsics& int
   for (int i = 0; i < intr.width; ++i) xNorm[size_t(i)] = (i + 0.5 - intr.cx) / intr.fx;
 
   std::atomic<bool> badDepth{false};
-  const RowFunction row = groundTruthRowFunction(kernel);
+  const RowFunction row = groundTruthRowFunction(isa);
   const size_t w = size_t(intr.width);
   tbb::parallel_for(tbb::blocked_range<int>(0, intr.height, kRowGrain),
                     [&](const tbb::blocked_range<int>& rows) {

@@ -11,6 +11,7 @@
 
 #include "camera.h"
 #include "flow_field.h"
+#include "vector_isa.h"
 
 namespace warpcheck {
 
@@ -32,15 +33,12 @@ void groundTruthFlow(const Intrinsics& intr, std::span<const float> baseDepth,
                      const glm::dmat4& targetFromBase, FlowField& out);
 
 namespace detail {
-/// The vector kernels behind groundTruthFlow: 2 doubles per register (SSE2, any x86-64), 4
-/// (AVX2) or 8 (AVX-512F/DQ); Best picks the widest the CPU runs. All give bit-identical
-/// results; exposed so tests (and bench_flow) can check that.
-enum class GroundTruthKernel { Best, Sse2, Avx2, Avx512 };
-bool groundTruthKernelAvailable(GroundTruthKernel kernel);
-/// groundTruthFlow with a chosen kernel (RuntimeFailure if it is not available).
-void groundTruthFlowWith(GroundTruthKernel kernel, const Intrinsics& intr,
-                         std::span<const float> baseDepth, const glm::dmat4& targetFromBase,
-                         FlowField& out);
+/// groundTruthFlow with a chosen vector kernel (vector_isa.h: 2 doubles per register with SSE2,
+/// 4 with AVX2, 8 with AVX-512; Best = activeVectorIsa()). All give bit-identical results;
+/// exposed so tests and bench_flow can check and quote each. RuntimeFailure if `isa` is not
+/// available here.
+void groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr, std::span<const float> baseDepth,
+                         const glm::dmat4& targetFromBase, FlowField& out);
 }  // namespace detail
 
 /// Occlusion test options.

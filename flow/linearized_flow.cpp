@@ -1,12 +1,10 @@
 #include "linearized_flow.h"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
 #include <cmath>
 #include <limits>
 
 #include "depth_image_warp.h"
+#include "vector_isa.h"
 
 namespace warpcheck {
 
@@ -14,21 +12,13 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-template <class Body>
-void forEachRow(int height, const Body& body) {
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
-    for (int j = rows.begin(); j != rows.end(); ++j) body(j);
-  });
-}
-
 /// The Jacobian of DESIGN.md §3 plus the flow at p0 (x'(p0) − x, y'(p0) − y), in double.
 struct PixelLinearization {
   std::array<double, 12> J;
   double u0, v0;
 };
 
-inline PixelLinearization linearizePixel(double x, double y, double Z, double f,
-                                         const Motion& p0) {
+inline PixelLinearization linearizePixel(double x, double y, double Z, double f, const Motion& p0) {
   PixelLinearization r;
   if (!(Z > 0)) {
     r.J.fill(kNan);
@@ -45,18 +35,9 @@ inline PixelLinearization linearizePixel(double x, double y, double Z, double f,
   }
   const double iC = 1.0 / C, iC2 = iC * iC, ff = f * f;
   // f q / C = f²/(Z C). Row x' then row y', columns Tx, Ty, Tz, Ωx, Ωy, Ωz (DESIGN.md §3).
-  r.J = {f * q * iC,
-         0.0,
-         -f * q * A * iC2,
-         -f * A * y * iC2,
-         ff * iC + f * A * x * iC2,
-         -f * y * iC,
-         0.0,
-         f * q * iC,
-         -f * q * B * iC2,
-         -ff * iC - f * B * y * iC2,
-         f * B * x * iC2,
-         f * x * iC};
+  r.J = {f * q * iC,      0.0,       -f * q * A * iC2, -f * A * y * iC2, ff * iC + f * A * x * iC2,
+         -f * y * iC,     0.0,       f * q * iC,       -f * q * B * iC2, -ff * iC - f * B * y * iC2,
+         f * B * x * iC2, f * x * iC};
   // Flow at p0 in the cancellation-free form u = N_u / C (depth_image_warp.h).
   r.u0 = t.nu * iC;
   r.v0 = t.nv * iC;
@@ -74,18 +55,19 @@ namespace {
 struct LinearizeConstants {
   float p[6];
   float f;
+  float negF;  ///< −f, computed outside the loop (why: see jxTz below)
 };
 
 /// One row of linearize(): float and branch-free so it vectorises — the setup is part of the
 /// linearized flow's cost at every refresh (DESIGN.md §4 gain). Same formulas as
 /// linearizePixel (double). The outputs are parameters, not locals: GCC honours `__restrict`
 /// reliably only on parameters, and without it needs more alias checks than it will emit.
-void linearizeRow(int width, float y, const LinearizeConstants& k, const float* __restrict z,
-                  const float* __restrict xc, float* __restrict opx, float* __restrict opy,
-                  float* __restrict xTx, float* __restrict xTz, float* __restrict xWx,
-                  float* __restrict xWy, float* __restrict xWz, float* __restrict yTy,
-                  float* __restrict yTz, float* __restrict yWx, float* __restrict yWy,
-                  float* __restrict yWz) {
+[[gnu::always_inline]] inline void linearizeRow(
+    int width, float y, const LinearizeConstants& k, const float* __restrict z,
+    const float* __restrict xc, float* __restrict opx, float* __restrict opy, float* __restrict xTx,
+    float* __restrict xTz, float* __restrict xWx, float* __restrict xWy, float* __restrict xWz,
+    float* __restrict yTy, float* __restrict yTz, float* __restrict yWx, float* __restrict yWy,
+    float* __restrict yWz) {
   const float f = k.f, ff = f * f;
   const float p[6] = {k.p[0], k.p[1], k.p[2], k.p[3], k.p[4], k.p[5]};
   for (int i = 0; i < width; ++i) {
@@ -96,9 +78,13 @@ void linearizeRow(int width, float y, const LinearizeConstants& k, const float* 
     const float iC = 1.0f / C, iC2 = iC * iC;
     const float fqC = f * q * iC, fAC2 = f * A * iC2, fBC2 = f * B * iC2, ffC = ff * iC;
     // DESIGN.md §3 table; OP = x'(p0) − J p0 in flow form (x'(p0) − x = N_u / C).
-    const float jxTx = fqC, jxTz = -q * fAC2, jxWx = -y * fAC2, jxWy = ffC + x * fAC2,
+    // ∂/∂Tz as q · (−f A/C²), not −q · fAC2: the compiler may negate either factor or the
+    // product, which only matters for the sign of a NaN (C so small that 1/C² overflows) but
+    // would make the vector and scalar loops disagree in those bits (test_vector_isa.cpp).
+    const float nfAC2 = k.negF * A * iC2, nfBC2 = k.negF * B * iC2;
+    const float jxTx = fqC, jxTz = q * nfAC2, jxWx = -y * fAC2, jxWy = ffC + x * fAC2,
                 jxWz = -f * y * iC;
-    const float jyTy = fqC, jyTz = -q * fBC2, jyWx = -ffC - y * fBC2, jyWy = x * fBC2,
+    const float jyTy = fqC, jyTz = q * nfBC2, jyWx = -ffC - y * fBC2, jyWy = x * fBC2,
                 jyWz = f * x * iC;
     const float ox =
         t.nu * iC - (jxTx * p[0] + jxTz * p[2] + jxWx * p[3] + jxWy * p[4] + jxWz * p[5]);
@@ -143,24 +129,27 @@ void linearize(const Intrinsics& in, std::span<const float> depth, const Motion&
   LinearizeConstants k;
   for (size_t d = 0; d < 6; ++d) k.p[d] = float(p0.p[d]);
   k.f = float(in.fx);
+  k.negF = -k.f;
   const int width = in.width;
-  forEachRow(in.height, [&](int j) {
-    const size_t row = size_t(j) * size_t(width);
-    linearizeRow(width, float(j + 0.5 - in.cy), k, depth.data() + row, xs.data(),
-                 lf.opx.data() + row, lf.opy.data() + row, lf.dxTx.data() + row,
-                 lf.dxTz.data() + row, lf.dxWx.data() + row, lf.dxWy.data() + row,
-                 lf.dxWz.data() + row, lf.dyTy.data() + row, lf.dyTz.data() + row,
-                 lf.dyWx.data() + row, lf.dyWy.data() + row, lf.dyWz.data() + row);
-  });
+  forEachRowVectorized(
+      in.height, [&](int j) __attribute__((always_inline)) {
+        const size_t row = size_t(j) * size_t(width);
+        linearizeRow(width, float(j + 0.5 - in.cy), k, depth.data() + row, xs.data(),
+                     lf.opx.data() + row, lf.opy.data() + row, lf.dxTx.data() + row,
+                     lf.dxTz.data() + row, lf.dxWx.data() + row, lf.dxWy.data() + row,
+                     lf.dxWz.data() + row, lf.dyTy.data() + row, lf.dyTz.data() + row,
+                     lf.dyWx.data() + row, lf.dyWy.data() + row, lf.dyWz.data() + row);
+      });
 }
 
 namespace {
 
 /// u = base_u + J_x·m and v = base_v + J_y·m for one row, float (10 mul + 10 add per pixel).
 /// `baseU`/`baseV` may be the OP arrays (general evaluation) or zero (increments).
-void evaluateRow(const LinearizedFlow& lf, size_t row, int width, const float* m,
-                 const float* __restrict baseU, const float* __restrict baseV,
-                 float* __restrict u, float* __restrict v) {
+[[gnu::always_inline]] inline void evaluateRow(const LinearizedFlow& lf, size_t row, int width,
+                                               const float* m, const float* __restrict baseU,
+                                               const float* __restrict baseV, float* __restrict u,
+                                               float* __restrict v) {
   const float* __restrict xTx = lf.dxTx.data() + row;
   const float* __restrict xTz = lf.dxTz.data() + row;
   const float* __restrict xWx = lf.dxWx.data() + row;
@@ -196,16 +185,16 @@ void evaluate(const LinearizedFlow& lf, const Motion& p, FlowField& out) {
   float m[6];
   toFloat(p, m);
   const int width = lf.intrinsics.width;
-  forEachRow(lf.intrinsics.height, [&](int j) {
-    const size_t row = size_t(j) * size_t(width);
-    evaluateRow(lf, row, width, m, lf.opx.data() + row, lf.opy.data() + row,
-                out.u.data() + row, out.v.data() + row);
-  });
+  forEachRowVectorized(
+      lf.intrinsics.height, [&](int j) __attribute__((always_inline)) {
+        const size_t row = size_t(j) * size_t(width);
+        evaluateRow(lf, row, width, m, lf.opx.data() + row, lf.opy.data() + row, out.u.data() + row,
+                    out.v.data() + row);
+      });
 }
 
-IncrementalLinearizedFlow::IncrementalLinearizedFlow(const LinearizedFlow& lf,
-                                                     const Motion& pFirst, const Motion& dp,
-                                                     const Motion& ddp) {
+IncrementalLinearizedFlow::IncrementalLinearizedFlow(const LinearizedFlow& lf, const Motion& pFirst,
+                                                     const Motion& dp, const Motion& ddp) {
   reset(lf, pFirst, dp, ddp);
 }
 
@@ -223,16 +212,17 @@ void IncrementalLinearizedFlow::reset(const LinearizedFlow& lf, const Motion& pF
   toFloat(pFirst, first);
   toFloat(dp, step);
   toFloat(ddp, accel);
-  forEachRow(height_, [&](int j) {
-    const size_t row = size_t(j) * size_t(width_);
-    evaluateRow(lf, row, width_, first, lf.opx.data() + row, lf.opy.data() + row,
-                u_.data() + row, v_.data() + row);
-    evaluateRow(lf, row, width_, step, nullptr, nullptr, du_.data() + row, dv_.data() + row);
-    if (accelerated_) {
-      evaluateRow(lf, row, width_, accel, nullptr, nullptr, ddu_.data() + row,
-                  ddv_.data() + row);
-    }
-  });
+  forEachRowVectorized(
+      height_, [&](int j) __attribute__((always_inline)) {
+        const size_t row = size_t(j) * size_t(width_);
+        evaluateRow(lf, row, width_, first, lf.opx.data() + row, lf.opy.data() + row,
+                    u_.data() + row, v_.data() + row);
+        evaluateRow(lf, row, width_, step, nullptr, nullptr, du_.data() + row, dv_.data() + row);
+        if (accelerated_) {
+          evaluateRow(lf, row, width_, accel, nullptr, nullptr, ddu_.data() + row,
+                      ddv_.data() + row);
+        }
+      });
 }
 
 Motion IncrementalLinearizedFlow::motionAt(int k) const {
@@ -242,8 +232,10 @@ Motion IncrementalLinearizedFlow::motionAt(int k) const {
 namespace {
 
 /// Output frame k, then x̃_{k+1} = x̃_k + J Δp_k: two adds per pixel.
-void copyAndStep(int n, float* __restrict u, float* __restrict v, const float* __restrict du,
-                 const float* __restrict dv, float* __restrict ou, float* __restrict ov) {
+[[gnu::always_inline]] inline void copyAndStep(int n, float* __restrict u, float* __restrict v,
+                                               const float* __restrict du,
+                                               const float* __restrict dv, float* __restrict ou,
+                                               float* __restrict ov) {
   for (int i = 0; i < n; ++i) {
     ou[i] = u[i];
     ov[i] = v[i];
@@ -253,8 +245,8 @@ void copyAndStep(int n, float* __restrict u, float* __restrict v, const float* _
 }
 
 /// Δx̃_{k+1} = Δx̃_k + J ddp (constant second difference).
-void addInto(int n, float* __restrict a0, float* __restrict a1, const float* __restrict b0,
-             const float* __restrict b1) {
+[[gnu::always_inline]] inline void addInto(int n, float* __restrict a0, float* __restrict a1,
+                                           const float* __restrict b0, const float* __restrict b1) {
   for (int i = 0; i < n; ++i) {
     a0[i] += b0[i];
     a1[i] += b1[i];
@@ -267,14 +259,15 @@ void IncrementalLinearizedFlow::next(FlowField& out) {
   prepareFlowOutput(out, width_, height_);
   const int width = width_;
   const bool accelerated = accelerated_;
-  forEachRow(height_, [&](int j) {
-    const size_t row = size_t(j) * size_t(width);
-    copyAndStep(width, u_.data() + row, v_.data() + row, du_.data() + row, dv_.data() + row,
-                out.u.data() + row, out.v.data() + row);
-    if (accelerated) {
-      addInto(width, du_.data() + row, dv_.data() + row, ddu_.data() + row, ddv_.data() + row);
-    }
-  });
+  forEachRowVectorized(
+      height_, [&](int j) __attribute__((always_inline)) {
+        const size_t row = size_t(j) * size_t(width);
+        copyAndStep(width, u_.data() + row, v_.data() + row, du_.data() + row, dv_.data() + row,
+                    out.u.data() + row, out.v.data() + row);
+        if (accelerated) {
+          addInto(width, du_.data() + row, dv_.data() + row, ddu_.data() + row, ddv_.data() + row);
+        }
+      });
   ++frame_;
 }
 

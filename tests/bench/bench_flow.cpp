@@ -167,11 +167,9 @@ void BM_GroundTruth(benchmark::State& state) {
 
 /// One vector kernel explicitly (0 SSE2, 1 AVX2, 2 AVX-512), to quote each path.
 void BM_GroundTruthKernel(benchmark::State& state) {
-  using detail::GroundTruthKernel;
-  const GroundTruthKernel kernels[] = {GroundTruthKernel::Sse2, GroundTruthKernel::Avx2,
-                                       GroundTruthKernel::Avx512};
-  const GroundTruthKernel kernel = kernels[state.range(2)];
-  if (!detail::groundTruthKernelAvailable(kernel)) {
+  const VectorIsa kernels[] = {VectorIsa::Sse2, VectorIsa::Avx2, VectorIsa::Avx512};
+  const VectorIsa kernel = kernels[state.range(2)];
+  if (!vectorIsaAvailable(kernel)) {
     state.SkipWithError("kernel not available on this CPU");
     return;
   }
@@ -233,8 +231,11 @@ void BM_DepthImageWarpIncremental(benchmark::State& state) {
 void BM_LinearizeSetup(benchmark::State& state) {
   const View& v = view(width(state), height(state));
   const Motion p0 = benchMotion() * 2.0;  // p at half of a 4-frame refresh interval
+  // Buffers reused across refreshes, as the sequence runner's gain timing does: a fresh
+  // 48 B/px allocation would time page faults (~20 ns/px at 1080p), not the setup.
+  LinearizedFlow lf = linearize(v.base.intrinsics, v.frame.depth, p0);
   for (auto _ : state) {
-    LinearizedFlow lf = linearize(v.base.intrinsics, v.frame.depth, p0);
+    linearize(v.base.intrinsics, v.frame.depth, p0, lf);
     benchmark::DoNotOptimize(lf.opx.data());
   }
   setCounters(state, v.frame.pixelCount(), 4.0 + 48.0);  // depth in; 12 floats out

@@ -235,12 +235,11 @@ TEST(GroundTruth, AllVectorKernelsAreBitIdentical) {
   }
   const glm::dmat4 g =
       translation(0.4, -0.3, -1.2) * rotation(glm::radians(25.0), glm::dvec3(0.2, 0.9, -0.1));
-  using detail::GroundTruthKernel;
   FlowField sse2;
-  detail::groundTruthFlowWith(GroundTruthKernel::Sse2, intr, depth, g, sse2);
+  detail::groundTruthFlowWith(VectorIsa::Sse2, intr, depth, g, sse2);
   int compared = 0;
-  for (auto kernel : {GroundTruthKernel::Avx2, GroundTruthKernel::Avx512}) {
-    if (!detail::groundTruthKernelAvailable(kernel)) continue;
+  for (auto kernel : {VectorIsa::Avx2, VectorIsa::Avx512}) {
+    if (!vectorIsaAvailable(kernel)) continue;
     FlowField wide;
     detail::groundTruthFlowWith(kernel, intr, depth, g, wide);
     EXPECT_EQ(std::memcmp(sse2.u.data(), wide.u.data(), sse2.u.size() * sizeof(float)), 0);
