@@ -68,9 +68,12 @@ void checkDepthSize(const Intrinsics& intr, std::span<const float> depth) {
 // that scalar loop cost ~5 ns/px per core, ~5x the AVX-512 kernel (docs/groundtruth-notes.md).
 //
 // Bit-identical across paths and lanes: every lane performs the same IEEE double operations in
-// the same order (+, −, ×, ÷, min and float↔double conversions are correctly rounded on SSE2
-// and AVX alike; no FMA: the project compiles with -ffp-contract=off and the AVX functions do
-// not enable FMA). The row tail runs through the same kernel on padded copies.
+// the same order (+, −, ×, ÷, min, float↔double conversions and the fused multiply-add are all
+// correctly rounded, on SSE2 and AVX alike). The multiply-adds are explicit — vfmadd on AVX2
+// and AVX-512, std::fma (correctly rounded by definition) per lane on SSE2 — never contracted
+// by the compiler (the project builds with -ffp-contract=off). Why fused: 8 of the kernel's
+// ~40 vector instructions per 8 pixels go away, and each saves a rounding.
+// The row tail runs through the same kernel on padded copies.
 //
 // The 32- and 64-byte vectors only pass between always-inlined functions of this file, so
 // GCC's ABI note for them (-Wpsabi) concerns no interface.
@@ -156,6 +159,21 @@ template <int N>
   return k;
 }
 
+/// a·b + c, rounded once (see the note on bit-identity above).
+[[gnu::always_inline]] inline Lanes<2>::D fusedMulAdd(Lanes<2>::D a, Lanes<2>::D b, Lanes<2>::D c) {
+  Lanes<2>::D r;
+  for (int l = 0; l < 2; ++l) r[l] = std::fma(a[l], b[l], c[l]);
+  return r;
+}
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// Not always_inline: GCC would then insist on inlining it into the default-target template
+// that calls it. The AVX2 row function is `flatten`, which inlines it there instead.
+__attribute__((target("avx2,fma"))) inline Lanes<4>::D fusedMulAdd(Lanes<4>::D a, Lanes<4>::D b,
+                                                                   Lanes<4>::D c) {
+  return Lanes<4>::D(_mm256_fmadd_pd(__m256d(a), __m256d(b), __m256d(c)));
+}
+#endif
+
 /// Bit k of `bits` to bit 0 of byte k (k < 4): the shifted copies k + 7j never collide.
 [[gnu::always_inline]] inline uint32_t spreadBitsToBytes(uint32_t bits) {
   return (bits * 0x204081u) & 0x01010101u;
@@ -221,13 +239,13 @@ template <int N>
   bad |= ~(z > zero);
   const L sky = z == broadcast<N>(kInf);
   const D scale = z < broadcast<N>(kSkyScale) ? z : broadcast<N>(kSkyScale);  // min: sky → 2^996
-  const D xk = scale * (k.r00 * xn + k.rowX) + k.tx;                          // fx X_k
-  const D yk = scale * (k.r10 * xn + k.rowY) + k.ty;                          // fy Y_k
-  const D zk = scale * (k.r20 * xn + k.rowZ) + k.tz;                          // Z_k
+  const D xk = fusedMulAdd(scale, fusedMulAdd(k.r00, xn, k.rowX), k.tx);      // fx X_k
+  const D yk = fusedMulAdd(scale, fusedMulAdd(k.r10, xn, k.rowY), k.ty);      // fy Y_k
+  const D zk = fusedMulAdd(scale, fusedMulAdd(k.r20, xn, k.rowZ), k.tz);      // Z_k
   const L behind = ~(zk > zero);                                              // Z_k <= 0 (or NaN)
   const D invZ = broadcast<N>(1.0) / zk;
-  const D uk = xk * invZ + k.cx;
-  const D vk = yk * invZ + k.cy;
+  const D uk = fusedMulAdd(xk, invZ, k.cx);
+  const D vk = fusedMulAdd(yk, invZ, k.cy);
   const L inFrame = (uk >= zero) & (uk < k.width) & (vk >= zero) & (vk < k.height);
   // NaN flow where behind (a lane-wise select by bit masks).
   const L nanBits = L(broadcast<N>(kNaN));
@@ -283,10 +301,9 @@ bool groundTruthRowSse2(const Intrinsics& intr, const Rigid& g, const double* xN
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-__attribute__((target("avx2"))) bool groundTruthRowAvx2(const Intrinsics& intr, const Rigid& g,
-                                                        const double* xNorm, int row,
-                                                        const float* depth, float* outU,
-                                                        float* outV, uint8_t* outMask) {
+__attribute__((target("avx2,fma"), flatten)) bool groundTruthRowAvx2(
+    const Intrinsics& intr, const Rigid& g, const double* xNorm, int row, const float* depth,
+    float* outU, float* outV, uint8_t* outMask) {
   return groundTruthRowN<4>(intr, g, xNorm, row, depth, outU, outV, outMask);
 }
 
@@ -298,25 +315,22 @@ struct RowConstants8 {
   __m512d r00, r10, r20, rowX, rowY, rowZ, tx, ty, tz, cx, cy, width, height, vSource;
 };
 
-__attribute__((target("avx512f,avx512dq"), always_inline)) inline void reprojectLanes8(
-    const RowConstants8& k, const float* depth, const double* xNorm, __m512d uSource, float* outU,
-    float* outV, uint8_t* outMask, __mmask8& bad) {
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"), always_inline)) inline void
+reprojectLanes8(const RowConstants8& k, const float* depth, const double* xNorm, __m512d uSource,
+                float* outU, float* outV, uint8_t* outMask, __mmask8& bad) {
   const __m512d z = _mm512_cvtps_pd(_mm256_loadu_ps(depth));
   const __m512d xn = _mm512_loadu_pd(xNorm);
   const __m512d zero = _mm512_setzero_pd();
   bad = __mmask8(bad | __mmask8(~_mm512_cmp_pd_mask(z, zero, _CMP_GT_OQ)));
   const __mmask8 sky = _mm512_cmp_pd_mask(z, _mm512_set1_pd(kInf), _CMP_EQ_OQ);
   const __m512d scale = _mm512_min_pd(z, _mm512_set1_pd(kSkyScale));
-  const __m512d xk =
-      _mm512_add_pd(_mm512_mul_pd(scale, _mm512_add_pd(_mm512_mul_pd(k.r00, xn), k.rowX)), k.tx);
-  const __m512d yk =
-      _mm512_add_pd(_mm512_mul_pd(scale, _mm512_add_pd(_mm512_mul_pd(k.r10, xn), k.rowY)), k.ty);
-  const __m512d zk =
-      _mm512_add_pd(_mm512_mul_pd(scale, _mm512_add_pd(_mm512_mul_pd(k.r20, xn), k.rowZ)), k.tz);
+  const __m512d xk = _mm512_fmadd_pd(scale, _mm512_fmadd_pd(k.r00, xn, k.rowX), k.tx);
+  const __m512d yk = _mm512_fmadd_pd(scale, _mm512_fmadd_pd(k.r10, xn, k.rowY), k.ty);
+  const __m512d zk = _mm512_fmadd_pd(scale, _mm512_fmadd_pd(k.r20, xn, k.rowZ), k.tz);
   const __mmask8 front = _mm512_cmp_pd_mask(zk, zero, _CMP_GT_OQ);
   const __m512d invZ = _mm512_div_pd(_mm512_set1_pd(1.0), zk);
-  const __m512d uk = _mm512_add_pd(_mm512_mul_pd(xk, invZ), k.cx);
-  const __m512d vk = _mm512_add_pd(_mm512_mul_pd(yk, invZ), k.cy);
+  const __m512d uk = _mm512_fmadd_pd(xk, invZ, k.cx);
+  const __m512d vk = _mm512_fmadd_pd(yk, invZ, k.cy);
   __mmask8 inFrame = _mm512_cmp_pd_mask(uk, zero, _CMP_GE_OQ);
   inFrame = _mm512_mask_cmp_pd_mask(inFrame, uk, k.width, _CMP_LT_OQ);
   inFrame = _mm512_mask_cmp_pd_mask(inFrame, vk, zero, _CMP_GE_OQ);
@@ -326,14 +340,15 @@ __attribute__((target("avx512f,avx512dq"), always_inline)) inline void reproject
   const __m512d flowV = _mm512_mask_mov_pd(nan, front, _mm512_sub_pd(vk, k.vSource));
   _mm256_storeu_ps(outU, _mm512_cvtpd_ps(flowU));
   _mm256_storeu_ps(outV, _mm512_cvtpd_ps(flowV));
-  // Same class rule as storeClasses: (!inFrame → 2) | (behind → 3), then Sky → 4.
-  __m512i cls = _mm512_maskz_mov_epi64(__mmask8(~inFrame), _mm512_set1_epi64(2));
-  cls = _mm512_or_si512(cls, _mm512_maskz_mov_epi64(__mmask8(~front), _mm512_set1_epi64(3)));
-  cls = _mm512_mask_mov_epi64(cls, sky, _mm512_set1_epi64(4));
-  _mm_storel_epi64(reinterpret_cast<__m128i*>(outMask), _mm512_cvtepi64_epi8(cls));
+  // Same class rule as storeClasses, as three byte blends under the lane masks (AVX-512BW/VL):
+  // OutOfFrame (2) unless in frame, Behind (3) unless in front, then Sky (4).
+  __m128i cls = _mm_mask_mov_epi8(_mm_set1_epi8(2), inFrame, _mm_setzero_si128());
+  cls = _mm_mask_mov_epi8(_mm_set1_epi8(3), front, cls);
+  cls = _mm_mask_mov_epi8(cls, sky, _mm_set1_epi8(4));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(outMask), cls);
 }
 
-__attribute__((target("avx512f,avx512dq"))) bool groundTruthRowAvx512(
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"))) bool groundTruthRowAvx512(
     const Intrinsics& intr, const Rigid& g, const double* xNorm, int row, const float* depth,
     float* outU, float* outV, uint8_t* outMask) {
   // The same per-row constants as the generic kernel, broadcast to 8 lanes.

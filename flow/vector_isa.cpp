@@ -29,7 +29,7 @@ bool vectorIsaAvailable(VectorIsa isa) {
   switch (isa) {
 #if defined(WARPCHECK_VECTOR_ISA_DISPATCH)
     case VectorIsa::Avx2:
-      return __builtin_cpu_supports("avx2");
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
     case VectorIsa::Avx512:
       return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
              __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");

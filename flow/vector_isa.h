@@ -19,7 +19,7 @@ namespace warpcheck {
 enum class VectorIsa {
   Best,    ///< the widest this CPU runs (or the ScopedVectorIsa override)
   Sse2,    ///< baseline x86-64 (and the only variant off x86-64)
-  Avx2,    ///< 8 floats / 4 doubles per register
+  Avx2,    ///< AVX2 and FMA: 8 floats / 4 doubles per register
   Avx512,  ///< AVX-512 F/VL/BW/DQ: 16 floats / 8 doubles
 };
 
