@@ -124,6 +124,13 @@ std::vector<glm::dmat4> parsePoses(JsonObject& root, int frames) {
   return out;
 }
 
+bool finitePose(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
+}
+
 std::string defaultName(const std::string& file) {
   const std::string stem = std::filesystem::path(file).stem().string();
   return stem.empty() ? "path" : stem;
@@ -195,6 +202,16 @@ CameraPath parseCameraPath(const nlohmann::json& value, const std::string& file,
     root.finish();  // reject unknown keys before the (possibly long) integration
     path.worldFromCamera =
         integrateEgoMotion(startPose, *path.ego, path.fps, path.frames, path.substeps);
+    // A tiny fps (e.g. 1e-200) makes the substep h = 1/(fps · substeps) so long that h · twist
+    // overflows (NaN rotation, infinite translation) although every value is within its range.
+    for (size_t k = 0; k < path.worldFromCamera.size(); ++k) {
+      if (!finitePose(path.worldFromCamera[k])) {
+        root.fail("fps", fmt::format("the integrated pose of frame {} is not finite: 1/(fps x "
+                                     "substeps) = {} s per substep is too long for the ego "
+                                     "velocity",
+                                     k, 1.0 / (path.fps * path.substeps)));
+      }
+    }
   }
   root.finish();
   return path;

@@ -17,8 +17,14 @@ namespace {
 std::string resolveExisting(JsonObject& o, const char* key, const fs::path& baseDir) {
   const std::string given = o.string(key);
   const fs::path resolved = fs::path(given).is_absolute() ? fs::path(given) : baseDir / given;
-  if (!fs::is_regular_file(resolved)) {
-    o.fail(key, fmt::format("\"{}\" does not exist (resolved to {})", given, resolved.string()));
+  // The error_code overloads: a name the OS refuses (e.g. ENAMETOOLONG) is an InputError too,
+  // not a std::filesystem::filesystem_error.
+  std::error_code ec;
+  if (!fs::is_regular_file(resolved, ec)) {
+    o.fail(key,
+           ec ? fmt::format("\"{}\" cannot be checked: {} (resolved to {})", given, ec.message(),
+                            resolved.string())
+              : fmt::format("\"{}\" does not exist (resolved to {})", given, resolved.string()));
   }
   return resolved.lexically_normal().string();
 }
@@ -51,9 +57,12 @@ SequenceSpec parseSequence(JsonObject o, const fs::path& baseDir, const RefreshP
   if (o.has("candidate")) {
     const std::string given = o.string("candidate");
     const fs::path dir = fs::path(given).is_absolute() ? fs::path(given) : baseDir / given;
-    if (!fs::is_directory(dir)) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) {
       o.fail("candidate",
-             fmt::format("\"{}\" is not a directory (resolved to {})", given, dir.string()));
+             ec ? fmt::format("\"{}\" cannot be checked: {} (resolved to {})", given, ec.message(),
+                              dir.string())
+                : fmt::format("\"{}\" is not a directory (resolved to {})", given, dir.string()));
     }
     s.candidateDir = dir.lexically_normal().string();
   }
@@ -72,8 +81,11 @@ SequenceSpec parseSequence(JsonObject o, const fs::path& baseDir, const RefreshP
 }  // namespace
 
 ExperimentConfig loadExperiment(const std::string& path) {
-  const nlohmann::json j = loadJsonFile(path);
-  JsonObject o(j, path);
+  return parseExperiment(loadJsonFile(path), path);
+}
+
+ExperimentConfig parseExperiment(const nlohmann::json& value, const std::string& path) {
+  JsonObject o(value, path);
   const fs::path baseDir = fs::path(path).parent_path();
   ExperimentConfig c;
   c.file = path;

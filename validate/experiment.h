@@ -2,6 +2,8 @@
 /// Experiment files (scenes/experiments/*.json): which scene and camera paths to run, which
 /// warp models, the refresh policy and linearization rule, and which outputs to write.
 /// Strictly validated like every input (DESIGN.md §8); keys are documented in the README.
+#include <nlohmann/json.hpp>
+
 #include <optional>
 #include <string>
 #include <vector>
@@ -48,6 +50,10 @@ struct ExperimentConfig {
 
 /// Loads and validates an experiment file; every path inside is resolved and must exist.
 ExperimentConfig loadExperiment(const std::string& path);
+
+/// The same from an already parsed JSON value; `path` (the file it came from) is used in
+/// messages, for the default name and as the base of the relative paths inside.
+ExperimentConfig parseExperiment(const nlohmann::json& value, const std::string& path);
 
 /// The scenes/ folder: the source tree's when built from it, else the installed copy.
 std::string scenesDirectory();

@@ -302,6 +302,17 @@ TEST(CameraPath, StrictValidation) {
   j["start"] = basePath()["start"];
   expectError(j, "/start");  // poses and ego-motion are exclusive
 
+  // Each value in range, but h = 1/(fps · substeps) so long that the integrated pose
+  // overflows: a NaN rotation (θ² = inf in exp) and an infinite translation.
+  j = basePath();
+  j["fps"] = 1e-200;
+  j["ego_velocity"] = {{"rx_rad_s", 1}};
+  expectError(j, "/fps");
+  j = basePath();
+  j["fps"] = 1e-306;
+  j["ego_velocity"] = {{"tz_m_s", 1000}};
+  expectError(j, "/fps");
+
   // The message names file, path, value and rule.
   j = basePath();
   j["fps"] = -2;

@@ -307,6 +307,11 @@ TEST(Experiment, StrictValidationNamesFileAndJsonPath) {
       {"{\"scene\": \"" + scenes + "/hills.json\", \"sequences\": [{\"path\": \"" + scenes +
            "/paths/tx.json\", \"refresh\": {\"threshold_px\": -1}}]}",
        "/sequences/0/refresh/threshold_px"},
+      // A name the OS refuses (ENAMETOOLONG) is an InputError, not a filesystem_error.
+      {"{\"scene\": \"" + std::string(300, 'a') + "\", \"sequences\": []}", "/scene"},
+      {"{\"scene\": \"" + scenes + "/hills.json\", \"sequences\": [{\"path\": \"" + scenes +
+           "/paths/tx.json\", \"candidate\": \"" + std::string(300, 'b') + "\"}]}",
+       "/sequences/0/candidate"},
   };
   for (size_t i = 0; i < cases.size(); ++i) {
     const std::string file = writeTemp("bad" + std::to_string(i) + ".json", cases[i].text);
@@ -318,6 +323,18 @@ TEST(Experiment, StrictValidationNamesFileAndJsonPath) {
       EXPECT_EQ(e.where(), cases[i].where) << e.what();
     }
   }
+}
+
+TEST(Experiment, ParsesFromJsonValueRelativeToItsFile) {
+  const std::string file = WARPCHECK_SOURCE_DIR "/scenes/experiments/in-memory.json";
+  const nlohmann::json j = {{"scene", "../hills.json"},
+                            {"sequences", {{{"path", "../paths/tz.json"}, {"name", "Tz"}}}}};
+  const ExperimentConfig c = parseExperiment(j, file);
+  EXPECT_EQ(c.file, file);
+  EXPECT_EQ(c.name, "in-memory");
+  EXPECT_EQ(c.sceneFile, WARPCHECK_SOURCE_DIR "/scenes/hills.json");
+  ASSERT_EQ(c.sequences.size(), 1u);
+  EXPECT_EQ(c.sequences[0].pathFile, WARPCHECK_SOURCE_DIR "/scenes/paths/tz.json");
 }
 
 }  // namespace
