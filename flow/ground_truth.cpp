@@ -159,20 +159,31 @@ template <int N>
   return k;
 }
 
-/// a·b + c, rounded once (see the note on bit-identity above).
-[[gnu::always_inline]] inline Lanes<2>::D fusedMulAdd(Lanes<2>::D a, Lanes<2>::D b, Lanes<2>::D c) {
-  Lanes<2>::D r;
+/// r = a·b + c, rounded once (see the note on bit-identity above).
+[[gnu::always_inline]] inline void fusedMulAddInto(Lanes<2>::D& r, const Lanes<2>::D& a,
+                                                   const Lanes<2>::D& b, const Lanes<2>::D& c) {
   for (int l = 0; l < 2; ++l) r[l] = std::fma(a[l], b[l], c[l]);
-  return r;
 }
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 // Not always_inline: GCC would then insist on inlining it into the default-target template
-// that calls it. The AVX2 row function is `flatten`, which inlines it there instead.
-__attribute__((target("avx2,fma"))) inline Lanes<4>::D fusedMulAdd(Lanes<4>::D a, Lanes<4>::D b,
-                                                                   Lanes<4>::D c) {
-  return Lanes<4>::D(_mm256_fmadd_pd(__m256d(a), __m256d(b), __m256d(c)));
+// that calls it; the AVX2 row function is `flatten`, which inlines it there instead. Through
+// references only: Clang rejects 32-byte vectors passed or returned by value between a
+// function without AVX and one with it.
+__attribute__((target("avx2,fma"))) inline void fusedMulAddInto(Lanes<4>::D& r,
+                                                                const Lanes<4>::D& a,
+                                                                const Lanes<4>::D& b,
+                                                                const Lanes<4>::D& c) {
+  r = Lanes<4>::D(_mm256_fmadd_pd(__m256d(a), __m256d(b), __m256d(c)));
 }
 #endif
+template <int N>
+[[gnu::always_inline]] inline typename Lanes<N>::D fusedMulAdd(const typename Lanes<N>::D& a,
+                                                               const typename Lanes<N>::D& b,
+                                                               const typename Lanes<N>::D& c) {
+  typename Lanes<N>::D r;
+  fusedMulAddInto(r, a, b, c);
+  return r;
+}
 
 /// Bit k of `bits` to bit 0 of byte k (k < 4): the shifted copies k + 7j never collide.
 [[gnu::always_inline]] inline uint32_t spreadBitsToBytes(uint32_t bits) {
@@ -239,13 +250,13 @@ template <int N>
   bad |= ~(z > zero);
   const L sky = z == broadcast<N>(kInf);
   const D scale = z < broadcast<N>(kSkyScale) ? z : broadcast<N>(kSkyScale);  // min: sky → 2^996
-  const D xk = fusedMulAdd(scale, fusedMulAdd(k.r00, xn, k.rowX), k.tx);      // fx X_k
-  const D yk = fusedMulAdd(scale, fusedMulAdd(k.r10, xn, k.rowY), k.ty);      // fy Y_k
-  const D zk = fusedMulAdd(scale, fusedMulAdd(k.r20, xn, k.rowZ), k.tz);      // Z_k
-  const L behind = ~(zk > zero);                                              // Z_k <= 0 (or NaN)
+  const D xk = fusedMulAdd<N>(scale, fusedMulAdd<N>(k.r00, xn, k.rowX), k.tx);  // fx X_k
+  const D yk = fusedMulAdd<N>(scale, fusedMulAdd<N>(k.r10, xn, k.rowY), k.ty);  // fy Y_k
+  const D zk = fusedMulAdd<N>(scale, fusedMulAdd<N>(k.r20, xn, k.rowZ), k.tz);  // Z_k
+  const L behind = ~(zk > zero);                                                // Z_k <= 0 (or NaN)
   const D invZ = broadcast<N>(1.0) / zk;
-  const D uk = fusedMulAdd(xk, invZ, k.cx);
-  const D vk = fusedMulAdd(yk, invZ, k.cy);
+  const D uk = fusedMulAdd<N>(xk, invZ, k.cx);
+  const D vk = fusedMulAdd<N>(yk, invZ, k.cy);
   const L inFrame = (uk >= zero) & (uk < k.width) & (vk >= zero) & (vk < k.height);
   // NaN flow where behind (a lane-wise select by bit masks).
   const L nanBits = L(broadcast<N>(kNaN));

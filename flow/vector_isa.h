@@ -52,8 +52,15 @@ namespace detail {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define WARPCHECK_VECTOR_ISA_DISPATCH 1
 #define WARPCHECK_TARGET_AVX2 __attribute__((target("avx2"), noinline))
+// GCC's generic tuning would vectorise with 256-bit registers even here; Clang has no such
+// target option (and ignores the whole attribute if given one).
+#if defined(__clang__)
+#define WARPCHECK_TARGET_AVX512 \
+  __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), noinline))
+#else
 #define WARPCHECK_TARGET_AVX512 \
   __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512"), noinline))
+#endif
 #endif
 
 // The same row loop instantiated three times. `body` must be always_inline (and so must what

@@ -84,6 +84,12 @@ Intrinsics parseIntrinsics(JsonObject& o) {
   Intrinsics in =
       hasFov ? Intrinsics::fromHfov(width, height, o.number("hfov_deg", Range::open(0.0, 180.0)))
              : Intrinsics::fromFocal(width, height, o.number("focal_px", Range::positive()));
+  // A field of view inside (0°, 180°) can still round to a zero half-angle (hfov_deg 1e-320):
+  // tan gives 0 and the focal length would be infinite.
+  if (!std::isfinite(in.fx) || !(in.fx > 0)) {
+    o.fail(hasFov ? "hfov_deg" : "focal_px",
+           fmt::format("gives a focal length of {} px; it must be finite and > 0", in.fx));
+  }
   if (o.has("principal_point_px")) {
     const auto pp = o.numbers("principal_point_px", 2, Range::any());
     if (pp[0] < 0 || pp[0] > width || pp[1] < 0 || pp[1] > height) {

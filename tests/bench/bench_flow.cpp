@@ -34,6 +34,7 @@
 #include "renderer.h"
 #include "scene.h"
 #include "splat.h"
+#include "vector_isa.h"
 
 namespace warpcheck {
 namespace {
@@ -101,10 +102,12 @@ int height(const benchmark::State& s) { return int(s.range(1)); }
 // ---- streaming copies of the bytes the models touch -------------------------------------------
 
 /// Reads depth, writes u and v (and a mask byte): 12 or 13 bytes per pixel, like DI and GT.
-/// Vectorised by the compiler (checked with -fopt-info-vec), so it runs at memory speed.
+/// Vectorised by the compiler (checked with -fopt-info-vec) and run through the models' own
+/// row dispatch (flow/vector_isa.h), so it gets the same ISA and parallel shape as DI.
 template <bool kWithMask>
-void copyRow(const float* __restrict depth, float* __restrict u, float* __restrict v,
-             uint8_t* __restrict mask, size_t n) {
+[[gnu::always_inline]] inline void copyRow(const float* __restrict depth, float* __restrict u,
+                                           float* __restrict v, uint8_t* __restrict mask,
+                                           size_t n) {
   for (size_t i = 0; i < n; ++i) {
     u[i] = depth[i];
     v[i] = depth[i];
@@ -120,14 +123,12 @@ void BM_CopyDepthToFlow(benchmark::State& state) {
   out.allocate(width(state), height(state), kWithMask);
   const float* depth = v.frame.depth.data();
   for (auto _ : state) {
-    tbb::parallel_for(tbb::blocked_range<int>(0, height(state), kRowGrain),
-                      [&](const tbb::blocked_range<int>& rows) {
-                        for (int j = rows.begin(); j != rows.end(); ++j) {
-                          const size_t o = size_t(j) * w;
-                          copyRow<kWithMask>(depth + o, out.u.data() + o, out.v.data() + o,
-                                             kWithMask ? out.mask.data() + o : nullptr, w);
-                        }
-                      });
+    forEachRowVectorized(
+        height(state), [&](int j) __attribute__((always_inline)) {
+          const size_t o = size_t(j) * w;
+          copyRow<kWithMask>(depth + o, out.u.data() + o, out.v.data() + o,
+                             kWithMask ? out.mask.data() + o : nullptr, w);
+        });
     benchmark::DoNotOptimize(out.u.data());
     benchmark::ClobberMemory();
   }
@@ -206,6 +207,18 @@ void BM_DepthImageWarp(benchmark::State& state) {
     benchmark::DoNotOptimize(out.u.data());
   }
   setCounters(state, v.frame.pixelCount(), 12.0);  // depth in; u, v out
+}
+
+/// The per-frame warp under one vector ISA explicitly (0 SSE2, 1 AVX2, 2 AVX-512).
+void BM_DepthImageWarpIsa(benchmark::State& state) {
+  const VectorIsa isas[] = {VectorIsa::Sse2, VectorIsa::Avx2, VectorIsa::Avx512};
+  const VectorIsa isa = isas[state.range(2)];
+  if (!vectorIsaAvailable(isa)) {
+    state.SkipWithError("ISA not available on this CPU");
+    return;
+  }
+  const ScopedVectorIsa scoped(isa);
+  BM_DepthImageWarp(state);
 }
 
 void BM_DepthImageWarpIncremental(benchmark::State& state) {
@@ -308,14 +321,16 @@ BENCHMARK(BM_CopyDepthToFlow<true>)->Apply(sizes);
 BENCHMARK(BM_CopyDepthToFlow<false>)->Apply(sizes);
 BENCHMARK(BM_Memcpy12)->Apply(sizes);
 BENCHMARK(BM_GroundTruth)->Apply(sizes);
-BENCHMARK(BM_GroundTruthKernel)->Apply([](benchmark::internal::Benchmark* b) {
-  for (int kernel = 0; kernel < 3; ++kernel) {
-    b->Args({320, 240, kernel})->Args({1920, 1080, kernel});
-  }
+/// Both sizes under each vector ISA (third argument 0 SSE2, 1 AVX2, 2 AVX-512).
+void sizesAndIsas(benchmark::internal::Benchmark* b) {
+  for (int isa = 0; isa < 3; ++isa) b->Args({320, 240, isa})->Args({1920, 1080, isa});
   common(b);
-});
+}
+
+BENCHMARK(BM_GroundTruthKernel)->Apply(sizesAndIsas);
 BENCHMARK(BM_GroundTruthWithOcclusion)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarp)->Apply(sizes);
+BENCHMARK(BM_DepthImageWarpIsa)->Apply(sizesAndIsas);
 BENCHMARK(BM_DepthImageWarpIncremental)->Apply(sizes);
 BENCHMARK(BM_LinearizeSetup)->Apply(sizes);
 BENCHMARK(BM_LinearizedEvaluate)->Apply(sizes);

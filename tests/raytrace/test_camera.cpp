@@ -196,6 +196,12 @@ TEST(Camera, IntrinsicsRules) {
                             "position_m": [0, 0, 0]})")
                 .where(),
             "/hfov_deg");  // exactly one of hfov_deg / focal_px
+  // Inside (0°, 180°), but the half-angle rounds to 0: an infinite focal length (found by
+  // tests/fuzz/fuzz_camera_path).
+  const InputError tiny =
+      cameraError(R"({"width": 64, "height": 48, "hfov_deg": 1e-320, "position_m": [0, 0, 0]})");
+  EXPECT_EQ(tiny.where(), "/hfov_deg");
+  EXPECT_NE(std::string(tiny.what()).find("finite"), std::string::npos) << tiny.what();
   EXPECT_EQ(cameraError(R"({"width": 64, "height": 48, "focal_px": -5, "position_m": [0, 0, 0]})")
                 .where(),
             "/focal_px");
