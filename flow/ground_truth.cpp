@@ -67,12 +67,16 @@ void checkDepthSize(const Intrinsics& intr, std::span<const float> depth) {
 // under its default -ftrapping-math nor vectorises the float → double mix for baseline x86-64;
 // that scalar loop cost ~5 ns/px per core, ~5x the AVX-512 kernel (docs/groundtruth-notes.md).
 //
-// Bit-identical across paths and lanes: every lane performs the same IEEE double operations in
-// the same order (+, −, ×, ÷, min, float↔double conversions and the fused multiply-add are all
-// correctly rounded, on SSE2 and AVX alike). The multiply-adds are explicit — vfmadd on AVX2
-// and AVX-512, std::fma (correctly rounded by definition) per lane on SSE2 — never contracted
-// by the compiler (the project builds with -ffp-contract=off). Why fused: 8 of the kernel's
-// ~40 vector instructions per 8 pixels go away, and each saves a rounding.
+// Bit-identical across the AVX2 and AVX-512 kernels and all lanes: every lane performs the same
+// IEEE double operations in the same order (+, −, ×, ÷, min, float↔double conversions and the
+// fused multiply-add are all correctly rounded). The multiply-adds are explicit vfmadd, never
+// contracted by the compiler (the project builds with -ffp-contract=off). Why fused: 8 of the
+// kernel's ~40 vector instructions per 8 pixels go away (22 % faster), and each saves a
+// rounding. The SSE2 fallback (CPUs without AVX2 — old or low-end, which mostly lack FMA too)
+// multiplies and adds separately: std::fma there would be a software routine, slower than
+// numpy. Its results may differ from the FMA kernels' by the last bit of a double, so rarely
+// by one float ulp of the stored flow (tested); they are still identical across runs and
+// thread counts, like everything here.
 // The row tail runs through the same kernel on padded copies.
 //
 // The 32- and 64-byte vectors only pass between always-inlined functions of this file, so
@@ -159,10 +163,10 @@ template <int N>
   return k;
 }
 
-/// r = a·b + c, rounded once (see the note on bit-identity above).
+/// r = a·b + c: two roundings on SSE2, one (fused) on AVX2 and AVX-512 (see the note above).
 [[gnu::always_inline]] inline void fusedMulAddInto(Lanes<2>::D& r, const Lanes<2>::D& a,
                                                    const Lanes<2>::D& b, const Lanes<2>::D& c) {
-  for (int l = 0; l < 2; ++l) r[l] = std::fma(a[l], b[l], c[l]);
+  r = a * b + c;
 }
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 // Not always_inline: GCC would then insist on inlining it into the default-target template

@@ -226,8 +226,8 @@ TEST(GroundTruth, BitIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(one.mask, two.mask);
 }
 
-TEST(GroundTruth, AllVectorKernelsAreBitIdentical) {
-  // Odd width: exercises both kernels' padded row tails. Includes sky, behind and out of frame.
+/// Odd width: exercises the kernels' padded row tails. Includes sky, behind and out of frame.
+FlowField groundTruthWithKernel(VectorIsa isa) {
   const Intrinsics intr = Intrinsics::fromHfov(101, 37, 75.0);
   std::vector<float> depth(size_t(intr.pixelCount()));
   for (size_t k = 0; k < depth.size(); ++k) {
@@ -235,23 +235,52 @@ TEST(GroundTruth, AllVectorKernelsAreBitIdentical) {
   }
   const glm::dmat4 g =
       translation(0.4, -0.3, -1.2) * rotation(glm::radians(25.0), glm::dvec3(0.2, 0.9, -0.1));
-  FlowField sse2;
-  detail::groundTruthFlowWith(VectorIsa::Sse2, intr, depth, g, sse2);
-  int compared = 0;
-  for (auto kernel : {VectorIsa::Avx2, VectorIsa::Avx512}) {
-    if (!vectorIsaAvailable(kernel)) continue;
-    FlowField wide;
-    detail::groundTruthFlowWith(kernel, intr, depth, g, wide);
-    EXPECT_EQ(std::memcmp(sse2.u.data(), wide.u.data(), sse2.u.size() * sizeof(float)), 0);
-    EXPECT_EQ(std::memcmp(sse2.v.data(), wide.v.data(), sse2.v.size() * sizeof(float)), 0);
-    EXPECT_EQ(sse2.mask, wide.mask);
-    ++compared;
+  FlowField flow;
+  detail::groundTruthFlowWith(isa, intr, depth, g, flow);
+  return flow;
+}
+
+bool sameBits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+TEST(GroundTruth, FusedKernelsAvx2AndAvx512AreBitIdentical) {
+  if (!vectorIsaAvailable(VectorIsa::Avx2) || !vectorIsaAvailable(VectorIsa::Avx512)) {
+    GTEST_SKIP() << "needs both AVX2 and AVX-512";
   }
-  if (compared == 0) GTEST_SKIP() << "no AVX2 or AVX-512 on this CPU";
+  const FlowField avx2 = groundTruthWithKernel(VectorIsa::Avx2);
+  const FlowField avx512 = groundTruthWithKernel(VectorIsa::Avx512);
+  EXPECT_TRUE(sameBits(avx2.u, avx512.u));
+  EXPECT_TRUE(sameBits(avx2.v, avx512.v));
+  EXPECT_EQ(avx2.mask, avx512.mask);
   for (auto c :
        {PixelClass::Visible, PixelClass::OutOfFrame, PixelClass::Behind, PixelClass::Sky}) {
-    EXPECT_GT(std::count(sse2.mask.begin(), sse2.mask.end(), uint8_t(c)), 0) << int(c);
+    EXPECT_GT(std::count(avx2.mask.begin(), avx2.mask.end(), uint8_t(c)), 0) << int(c);
   }
+}
+
+/// One float ulp apart at most (or both NaN).
+bool withinOneUlp(float a, float b) {
+  if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
+  return a == b || std::nextafter(a, b) == b;
+}
+
+TEST(GroundTruth, Sse2KernelAgreesWithTheFusedKernelsToOneFloatUlp) {
+  // SSE2 rounds a·b + c twice where the others fuse it (ground_truth.cpp): the doubles differ
+  // in the last bit at most, so the stored floats by at most one ulp, and the classes not at
+  // all unless a target lies within ~1e-13 px of the image border.
+  const VectorIsa wideIsa = activeVectorIsa();
+  if (wideIsa == VectorIsa::Sse2) GTEST_SKIP() << "no AVX2 or AVX-512 on this CPU";
+  const FlowField sse2 = groundTruthWithKernel(VectorIsa::Sse2);
+  const FlowField wide = groundTruthWithKernel(wideIsa);
+  EXPECT_EQ(sse2.mask, wide.mask);
+  size_t differing = 0;
+  for (size_t k = 0; k < sse2.pixelCount(); ++k) {
+    EXPECT_TRUE(withinOneUlp(sse2.u[k], wide.u[k])) << k << ": " << sse2.u[k] << " " << wide.u[k];
+    EXPECT_TRUE(withinOneUlp(sse2.v[k], wide.v[k])) << k << ": " << sse2.v[k] << " " << wide.v[k];
+    differing += sse2.u[k] != wide.u[k] && !std::isnan(sse2.u[k]);
+  }
+  EXPECT_LT(differing, sse2.pixelCount() / 20);  // rare: a double's last bit flips the float
 }
 
 TEST(GroundTruth, RejectsBadDepthAndSizeMismatch) {

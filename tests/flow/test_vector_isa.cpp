@@ -1,6 +1,7 @@
-// The run-time vector ISA choice (flow/vector_isa.h): every dense flow model gives bit-identical
-// results whichever variant runs — SSE2, AVX2, AVX-512 — on an image whose width is no multiple
-// of any vector width (remainder loops) and whose depth has sky, zero and NaN pixels.
+// The run-time vector ISA choice (flow/vector_isa.h): the depth-image warp and the linearized
+// flow give bit-identical results whichever variant runs — SSE2, AVX2, AVX-512 — on an image
+// whose width is no multiple of any vector width (remainder loops) and whose depth has sky,
+// zero and NaN pixels. (Ground truth's own kernels: tests/flow/test_ground_truth.cpp.)
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +10,6 @@
 #include <vector>
 
 #include "depth_image_warp.h"
-#include "ground_truth.h"
 #include "input_error.h"
 #include "linearized_flow.h"
 #include "motion.h"
@@ -23,12 +23,12 @@ constexpr float kInfF = std::numeric_limits<float>::infinity();
 // 53 = 3·16 + 5: full 16-, 8- and 4-lane blocks and a scalar tail in every row.
 const Intrinsics kIntrinsics = Intrinsics::fromHfov(53, 19, 70.0);
 
-std::vector<float> testDepth(bool withInvalid) {
+std::vector<float> testDepth() {
   std::vector<float> depth(size_t(kIntrinsics.pixelCount()));
   for (size_t k = 0; k < depth.size(); ++k) {
     depth[k] = (k % 11 == 0) ? kInfF : 0.25f + float((k * 7919) % 997) * 0.31f;
-    if (withInvalid && k % 29 == 3) depth[k] = 0.0f;
-    if (withInvalid && k % 31 == 5) depth[k] = std::numeric_limits<float>::quiet_NaN();
+    if (k % 29 == 3) depth[k] = 0.0f;
+    if (k % 31 == 5) depth[k] = std::numeric_limits<float>::quiet_NaN();
   }
   return depth;
 }
@@ -49,7 +49,7 @@ bool sameFlow(const FlowField& a, const FlowField& b) {
 
 /// Every model's output under the active ISA, concatenated frame by frame.
 std::vector<FlowField> allModels() {
-  const std::vector<float> depth = testDepth(true);
+  const std::vector<float> depth = testDepth();
   std::vector<FlowField> out(1);
   depthImageWarp(kIntrinsics, depth, kMotion, out.back());
   IncrementalDepthImageWarp di(kIntrinsics, depth, kMotion, kStep, kAccel);
@@ -63,9 +63,8 @@ std::vector<FlowField> allModels() {
   evaluate(lf, kMotion, out.emplace_back());
   IncrementalLinearizedFlow inc(lf, kMotion, kStep, kAccel);
   for (int k = 0; k < 5; ++k) inc.next(out.emplace_back());
-  // Ground truth rejects invalid depth, so it gets the valid variant.
-  const glm::dmat4 g = transformFromMotion(kMotion);
-  groundTruthFlow(kIntrinsics, testDepth(false), g, out.emplace_back());
+  // Ground truth's kernels are tested in test_ground_truth.cpp: its SSE2 fallback does not
+  // fuse multiply-adds, so it agrees with AVX2/AVX-512 to one float ulp, not bit for bit.
   return out;
 }
 
