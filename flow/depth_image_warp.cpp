@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "input_error.h"
-#include "vector_isa.h"
+#include "vector_rows.h"
 
 namespace warpcheck {
 

@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "depth_image_warp.h"
-#include "vector_isa.h"
+#include "vector_rows.h"
 
 namespace warpcheck {
 

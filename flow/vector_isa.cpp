@@ -3,6 +3,7 @@
 #include <atomic>
 
 #include "input_error.h"
+#include "vector_rows.h"  // WARPCHECK_VECTOR_ISA_DISPATCH
 
 namespace warpcheck {
 

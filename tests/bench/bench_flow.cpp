@@ -34,7 +34,7 @@
 #include "renderer.h"
 #include "scene.h"
 #include "splat.h"
-#include "vector_isa.h"
+#include "vector_rows.h"
 
 namespace warpcheck {
 namespace {
