@@ -55,7 +55,6 @@ namespace {
 struct LinearizeConstants {
   float p[6];
   float f;
-  float negF;  ///< −f, computed outside the loop (why: see jxTz below)
 };
 
 /// One row of linearize(): float and branch-free so it vectorises — the setup is part of the
@@ -78,13 +77,9 @@ struct LinearizeConstants {
     const float iC = 1.0f / C, iC2 = iC * iC;
     const float fqC = f * q * iC, fAC2 = f * A * iC2, fBC2 = f * B * iC2, ffC = ff * iC;
     // DESIGN.md §3 table; OP = x'(p0) − J p0 in flow form (x'(p0) − x = N_u / C).
-    // ∂/∂Tz as q · (−f A/C²), not −q · fAC2: the compiler may negate either factor or the
-    // product, which only matters for the sign of a NaN (C so small that 1/C² overflows) but
-    // would make the vector and scalar loops disagree in those bits (test_vector_isa.cpp).
-    const float nfAC2 = k.negF * A * iC2, nfBC2 = k.negF * B * iC2;
-    const float jxTx = fqC, jxTz = q * nfAC2, jxWx = -y * fAC2, jxWy = ffC + x * fAC2,
+    const float jxTx = fqC, jxTz = -q * fAC2, jxWx = -y * fAC2, jxWy = ffC + x * fAC2,
                 jxWz = -f * y * iC;
-    const float jyTy = fqC, jyTz = q * nfBC2, jyWx = -ffC - y * fBC2, jyWy = x * fBC2,
+    const float jyTy = fqC, jyTz = -q * fBC2, jyWx = -ffC - y * fBC2, jyWy = x * fBC2,
                 jyWz = f * x * iC;
     const float ox =
         t.nu * iC - (jxTx * p[0] + jxTz * p[2] + jxWx * p[3] + jxWy * p[4] + jxWz * p[5]);
@@ -129,7 +124,6 @@ void linearize(const Intrinsics& in, std::span<const float> depth, const Motion&
   LinearizeConstants k;
   for (size_t d = 0; d < 6; ++d) k.p[d] = float(p0.p[d]);
   k.f = float(in.fx);
-  k.negF = -k.f;
   const int width = in.width;
   forEachRowVectorized(
       in.height, [&](int j) __attribute__((always_inline)) {

@@ -11,6 +11,9 @@
 /// +, −, ×, ÷ and conversions are correctly rounded on SSE2, AVX2 and AVX-512 alike, and the
 /// project compiles with -ffp-contract=off, so no variant fuses a multiply-add — hence the
 /// variants give bit-identical results (tests/flow/test_vector_isa.cpp checks every model).
+/// One exception: the sign bit of a NaN output (bad depth, behind the camera) is unspecified,
+/// as the compiler may move a negation across a NaN or choose which NaN operand propagates;
+/// a NaN is a NaN in every variant.
 /// The row dispatch itself is flow/vector_rows.h (internal, not installed).
 
 namespace warpcheck {

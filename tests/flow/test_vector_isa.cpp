@@ -1,7 +1,7 @@
 // The run-time vector ISA choice (flow/vector_isa.h): the depth-image warp and the linearized
-// flow give bit-identical results whichever variant runs — SSE2, AVX2, AVX-512 — on an image
-// whose width is no multiple of any vector width (remainder loops) and whose depth has sky,
-// zero and NaN pixels. (Ground truth's own kernels: tests/flow/test_ground_truth.cpp.)
+// flow give bit-identical results (NaN where NaN) whichever variant runs — SSE2, AVX2, AVX-512 — on
+// an image whose width is no multiple of any vector width (remainder loops) and whose depth has
+// sky, zero and NaN pixels. (Ground truth's own kernels: tests/flow/test_ground_truth.cpp.)
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,9 +38,19 @@ const Motion kMotion(std::array<double, 6>{0.7, -0.4, -1.5, 0.21, -0.33, 0.12});
 const Motion kStep(std::array<double, 6>{0.05, 0.01, -0.3, 0.004, -0.006, 0.002});
 const Motion kAccel(std::array<double, 6>{0.002, 0.0, -0.01, 0.0003, 0.0001, 0.0});
 
+/// Bit for bit, except that a NaN only has to be a NaN: its sign bit is not specified (the
+/// compiler may move a negation across a NaN, or pick which NaN operand of a product
+/// propagates), and it may differ between the vector body and the scalar tail of a loop.
 bool sameBits(const std::vector<float>& a, const std::vector<float>& b) {
-  return a.size() == b.size() &&
-         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+  if (a.size() != b.size()) return false;
+  for (size_t k = 0; k < a.size(); ++k) {
+    if (std::isnan(a[k]) || std::isnan(b[k])) {
+      if (std::isnan(a[k]) != std::isnan(b[k])) return false;
+    } else if (std::memcmp(&a[k], &b[k], sizeof(float)) != 0) {
+      return false;
+    }
+  }
+  return true;
 }
 
 bool sameFlow(const FlowField& a, const FlowField& b) {
