@@ -13,8 +13,9 @@ namespace detail {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define WARPCHECK_VECTOR_ISA_DISPATCH 1
 #define WARPCHECK_TARGET_AVX2 __attribute__((target("avx2"), noinline))
-// GCC's generic tuning would vectorise with 256-bit registers even here; Clang has no such
-// target option (and ignores the whole attribute if given one).
+// prefer-vector-width=512: several of GCC's tunings for AVX-512 CPUs default to 256-bit vectors;
+// ask for the full width. Clang has no such target option (and ignores the whole attribute if
+// given one).
 #if defined(__clang__)
 #define WARPCHECK_TARGET_AVX512 \
   __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), noinline))
