@@ -39,6 +39,14 @@ struct Rigid {
   }
 };
 
+/// Per-column inputs shared by every row: xNorm = (i + 0.5 − cx) / fx and uSource = i + 0.5
+/// (the source pixel centre), each padded with kColumnPad zeros for the kernels' row tails.
+struct ColumnTables {
+  const double* xNorm;
+  const double* uSource;
+};
+constexpr int kColumnPad = 16;
+
 void checkDepthSize(const Intrinsics& intr, std::span<const float> depth) {
   if (intr.width < 1 || intr.height < 1 || depth.size() != size_t(intr.pixelCount())) {
     throw InputError("", "baseDepth",
@@ -155,8 +163,10 @@ template <int N>
   k.tx = broadcast<N>(t[0]);
   k.ty = broadcast<N>(t[1]);
   k.tz = broadcast<N>(t[2]);
-  k.cx = broadcast<N>(intr.cx);
-  k.cy = broadcast<N>(intr.cy);
+  // + 0.0 turns a principal point of -0.0 into +0.0 (same value), so uk and vk are never -0.0
+  // (the AVX-512 in-frame test relies on it).
+  k.cx = broadcast<N>(intr.cx + 0.0);
+  k.cy = broadcast<N>(intr.cy + 0.0);
   k.width = broadcast<N>(intr.width);
   k.height = broadcast<N>(intr.height);
   k.vSource = broadcast<N>(row + 0.5);
@@ -234,21 +244,21 @@ template <int N>
 #endif
 }
 
-/// N pixels of the exact reprojection (DESIGN.md §3) starting at column `i` (source
-/// u = uSource); accumulates lanes whose depth is not > 0 (NaN included) into `bad`.
+/// N pixels of the exact reprojection (DESIGN.md §3) whose source columns have the centres
+/// uSourceIn[0 .. N); accumulates lanes whose depth is not > 0 (NaN included) into `bad`.
 template <int N>
 [[gnu::always_inline]] inline void reprojectLanes(const RowConstants<N>& k, const float* depth,
-                                                  const double* xNorm,
-                                                  const typename Lanes<N>::D& uSource, float* outU,
-                                                  float* outV, uint8_t* outMask,
+                                                  const double* xNorm, const double* uSourceIn,
+                                                  float* outU, float* outV, uint8_t* outMask,
                                                   typename Lanes<N>::L& bad) {
   using D = typename Lanes<N>::D;
   using L = typename Lanes<N>::L;
   using F = typename Lanes<N>::F;
   F zf;
-  D xn;
+  D xn, uSource;
   __builtin_memcpy(&zf, depth, sizeof zf);
   __builtin_memcpy(&xn, xNorm, sizeof xn);
+  __builtin_memcpy(&uSource, uSourceIn, sizeof uSource);
   const D z = __builtin_convertvector(zf, D);
   const D zero = broadcast<N>(0.0);
   bad |= ~(z > zero);
@@ -272,30 +282,28 @@ template <int N>
   storeClasses<N>(outMask, inFrame, behind, sky);
 }
 
-/// One image row; returns true if any depth in the row is invalid. `xNorm` holds
-/// (i + 0.5 − cx) / fx for every column, padded with zeros to a multiple of 8.
+/// One image row; returns true if any depth in the row is invalid.
 template <int N>
 [[gnu::always_inline]] inline bool groundTruthRowN(const Intrinsics& intr, const Rigid& g,
-                                                   const double* xNorm, int row, const float* depth,
-                                                   float* outU, float* outV, uint8_t* outMask) {
-  using D = typename Lanes<N>::D;
+                                                   const ColumnTables& columns, int row,
+                                                   const float* depth, float* outU, float* outV,
+                                                   uint8_t* outMask) {
   using L = typename Lanes<N>::L;
   const RowConstants<N> k = rowConstants<N>(intr, g, row);
-  D uSource;
-  for (int l = 0; l < N; ++l) uSource[l] = l + 0.5;
-  const D step = broadcast<N>(N);
+  const double* xNorm = columns.xNorm;
+  const double* uSource = columns.uSource;
   L bad = broadcastL<N>(0);
   const int n = intr.width, full = n - n % N;
   for (int i = 0; i < full; i += N) {
-    reprojectLanes<N>(k, depth + i, xNorm + i, uSource, outU + i, outV + i, outMask + i, bad);
-    uSource += step;  // i + 0.5 stays exact in double
+    reprojectLanes<N>(k, depth + i, xNorm + i, uSource + i, outU + i, outV + i, outMask + i,
+                      bad);
   }
   if (full < n) {
     // Tail: the same kernel on padded copies (padding depth 1 is valid and discarded).
     float z[N], u[N], v[N];
     uint8_t m[N];
     for (int l = 0; l < N; ++l) z[l] = full + l < n ? depth[full + l] : 1.0f;
-    reprojectLanes<N>(k, z, xNorm + full, uSource, u, v, m, bad);
+    reprojectLanes<N>(k, z, xNorm + full, uSource + full, u, v, m, bad);
     for (int i = full; i < n; ++i) {
       outU[i] = u[i - full];
       outV[i] = v[i - full];
@@ -307,65 +315,94 @@ template <int N>
   return any != 0;
 }
 
-using RowFunction = bool (*)(const Intrinsics&, const Rigid&, const double*, int, const float*,
-                             float*, float*, uint8_t*);
+using RowFunction = bool (*)(const Intrinsics&, const Rigid&, const ColumnTables&, int,
+                             const float*, float*, float*, uint8_t*);
 
-bool groundTruthRowSse2(const Intrinsics& intr, const Rigid& g, const double* xNorm, int row,
-                        const float* depth, float* outU, float* outV, uint8_t* outMask) {
-  return groundTruthRowN<2>(intr, g, xNorm, row, depth, outU, outV, outMask);
+bool groundTruthRowSse2(const Intrinsics& intr, const Rigid& g, const ColumnTables& columns,
+                        int row, const float* depth, float* outU, float* outV, uint8_t* outMask) {
+  return groundTruthRowN<2>(intr, g, columns, row, depth, outU, outV, outMask);
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 __attribute__((target("avx2,fma"), flatten)) bool groundTruthRowAvx2(
-    const Intrinsics& intr, const Rigid& g, const double* xNorm, int row, const float* depth,
-    float* outU, float* outV, uint8_t* outMask) {
-  return groundTruthRowN<4>(intr, g, xNorm, row, depth, outU, outV, outMask);
+    const Intrinsics& intr, const Rigid& g, const ColumnTables& columns, int row,
+    const float* depth, float* outU, float* outV, uint8_t* outMask) {
+  return groundTruthRowN<4>(intr, g, columns, row, depth, outU, outV, outMask);
 }
 
 // AVX-512 with intrinsics: GCC 12 splits generic 64-byte vector comparisons into scalar code,
 // so this path spells out the same operations (same order, same IEEE semantics: the generic
-// `z < K ? z : K` is exactly vminpd's rule, and signalling vs quiet compares differ only in
-// exception flags). Masks live in k registers; vpmovqb narrows the classes to bytes.
+// `z < K ? z : K` is exactly vminpd's rule, signalling vs quiet compares differ only in
+// exception flags, and the in-frame test on bit patterns equals the IEEE one: widthBits).
+// Masks live in k registers; byte blends build the classes 16 at a time.
 struct RowConstants8 {
-  __m512d r00, r10, r20, rowX, rowY, rowZ, tx, ty, tz, cx, cy, width, height, vSource;
+  __m512d r00, r10, r20, rowX, rowY, rowZ, tx, ty, tz, cx, cy, vSource;
+  /// The bit patterns of width and height as unsigned integers. For doubles x and W > 0,
+  /// `0 <= x < W` equals `bits(x) < bits(W)` unsigned: non-negative doubles order like their
+  /// bits, negative ones and NaN (sign bit or all-ones exponent) compare above W. The one
+  /// exception, x = -0.0, cannot occur: uk = uk' + cx with cx never -0.0 (rowConstants), and
+  /// an exact-zero sum is +0 unless both addends are -0 (IEEE 754 §6.3).
+  __m512i widthBits, heightBits;
 };
 
-__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"), always_inline)) inline void
-reprojectLanes8(const RowConstants8& k, const float* depth, const double* xNorm, __m512d uSource,
-                float* outU, float* outV, uint8_t* outMask, __mmask8& bad) {
+/// Lane masks of 8 reprojected pixels, for the class bytes.
+struct LaneMasks8 {
+  __mmask8 front, inFrame;
+};
+
+/// 8 pixels of the exact reprojection (the generic reprojectLanes, lane for lane); the depth
+/// checks and the class bytes are done 16 pixels at a time by the caller.
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"), always_inline)) inline LaneMasks8
+reprojectLanes8(const RowConstants8& k, const float* depth, const double* xNorm,
+                const double* uSource, float* outU, float* outV) {
   const __m512d z = _mm512_cvtps_pd(_mm256_loadu_ps(depth));
   const __m512d xn = _mm512_loadu_pd(xNorm);
   const __m512d zero = _mm512_setzero_pd();
-  bad = __mmask8(bad | __mmask8(~_mm512_cmp_pd_mask(z, zero, _CMP_GT_OQ)));
-  const __mmask8 sky = _mm512_cmp_pd_mask(z, _mm512_set1_pd(kInf), _CMP_EQ_OQ);
   const __m512d scale = _mm512_min_pd(z, _mm512_set1_pd(kSkyScale));
   const __m512d xk = _mm512_fmadd_pd(scale, _mm512_fmadd_pd(k.r00, xn, k.rowX), k.tx);
   const __m512d yk = _mm512_fmadd_pd(scale, _mm512_fmadd_pd(k.r10, xn, k.rowY), k.ty);
   const __m512d zk = _mm512_fmadd_pd(scale, _mm512_fmadd_pd(k.r20, xn, k.rowZ), k.tz);
-  const __mmask8 front = _mm512_cmp_pd_mask(zk, zero, _CMP_GT_OQ);
+  LaneMasks8 m;
+  m.front = _mm512_cmp_pd_mask(zk, zero, _CMP_GT_OQ);
   const __m512d invZ = _mm512_div_pd(_mm512_set1_pd(1.0), zk);
   const __m512d uk = _mm512_fmadd_pd(xk, invZ, k.cx);
   const __m512d vk = _mm512_fmadd_pd(yk, invZ, k.cy);
-  __mmask8 inFrame = _mm512_cmp_pd_mask(uk, zero, _CMP_GE_OQ);
-  inFrame = _mm512_mask_cmp_pd_mask(inFrame, uk, k.width, _CMP_LT_OQ);
-  inFrame = _mm512_mask_cmp_pd_mask(inFrame, vk, zero, _CMP_GE_OQ);
-  inFrame = _mm512_mask_cmp_pd_mask(inFrame, vk, k.height, _CMP_LT_OQ);
+  // 0 <= uk < width as one unsigned compare of the bit patterns (see widthBits).
+  m.inFrame = _mm512_cmplt_epu64_mask(_mm512_castpd_si512(uk), k.widthBits);
+  m.inFrame = _mm512_mask_cmplt_epu64_mask(m.inFrame, _mm512_castpd_si512(vk), k.heightBits);
   const __m512d nan = _mm512_set1_pd(kNaN);
-  const __m512d flowU = _mm512_mask_mov_pd(nan, front, _mm512_sub_pd(uk, uSource));
-  const __m512d flowV = _mm512_mask_mov_pd(nan, front, _mm512_sub_pd(vk, k.vSource));
+  const __m512d flowU = _mm512_mask_sub_pd(nan, m.front, uk, _mm512_loadu_pd(uSource));
+  const __m512d flowV = _mm512_mask_sub_pd(nan, m.front, vk, k.vSource);
   _mm256_storeu_ps(outU, _mm512_cvtpd_ps(flowU));
   _mm256_storeu_ps(outV, _mm512_cvtpd_ps(flowV));
+  return m;
+}
+
+/// 16 pixels: two halves of 8 doubles, with the depth tests and the class bytes done once on
+/// 16 floats / 16 bytes (the conversion to double is exact, so z > 0 and z == inf are the
+/// same tests on either). Accumulates the lanes whose depth is not > 0 (NaN included).
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"), always_inline)) inline void
+reprojectLanes16(const RowConstants8& k, const float* depth, const double* xNorm,
+                 const double* uSource, float* outU, float* outV, uint8_t* outMask,
+                 __mmask16& bad) {
+  const __m512 zf = _mm512_loadu_ps(depth);
+  bad = __mmask16(bad | __mmask16(~_mm512_cmp_ps_mask(zf, _mm512_setzero_ps(), _CMP_GT_OQ)));
+  const __mmask16 sky = _mm512_cmp_ps_mask(zf, _mm512_set1_ps(float(kInf)), _CMP_EQ_OQ);
+  const LaneMasks8 lo = reprojectLanes8(k, depth, xNorm, uSource, outU, outV);
+  const LaneMasks8 hi = reprojectLanes8(k, depth + 8, xNorm + 8, uSource + 8, outU + 8, outV + 8);
+  const __mmask16 inFrame = _mm512_kunpackb(hi.inFrame, lo.inFrame);
+  const __mmask16 front = _mm512_kunpackb(hi.front, lo.front);
   // Same class rule as storeClasses, as three byte blends under the lane masks (AVX-512BW/VL):
   // OutOfFrame (2) unless in frame, Behind (3) unless in front, then Sky (4).
   __m128i cls = _mm_mask_mov_epi8(_mm_set1_epi8(2), inFrame, _mm_setzero_si128());
   cls = _mm_mask_mov_epi8(_mm_set1_epi8(3), front, cls);
   cls = _mm_mask_mov_epi8(cls, sky, _mm_set1_epi8(4));
-  _mm_storel_epi64(reinterpret_cast<__m128i*>(outMask), cls);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(outMask), cls);
 }
 
 __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"))) bool groundTruthRowAvx512(
-    const Intrinsics& intr, const Rigid& g, const double* xNorm, int row, const float* depth,
-    float* outU, float* outV, uint8_t* outMask) {
+    const Intrinsics& intr, const Rigid& g, const ColumnTables& columns, int row,
+    const float* depth, float* outU, float* outV, uint8_t* outMask) {
   // The same per-row constants as the generic kernel, broadcast to 8 lanes.
   const RowConstants<2> c = rowConstants<2>(intr, g, row);
   RowConstants8 k;
@@ -380,22 +417,21 @@ __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"))) bool groundTruthRo
   k.tz = _mm512_set1_pd(c.tz[0]);
   k.cx = _mm512_set1_pd(c.cx[0]);
   k.cy = _mm512_set1_pd(c.cy[0]);
-  k.width = _mm512_set1_pd(c.width[0]);
-  k.height = _mm512_set1_pd(c.height[0]);
+  k.widthBits = _mm512_castpd_si512(_mm512_set1_pd(c.width[0]));
+  k.heightBits = _mm512_castpd_si512(_mm512_set1_pd(c.height[0]));
   k.vSource = _mm512_set1_pd(c.vSource[0]);
-  __m512d uSource = _mm512_setr_pd(0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5);
-  const __m512d step = _mm512_set1_pd(8.0);
-  __mmask8 bad = 0;
-  const int n = intr.width, full = n - n % 8;
-  for (int i = 0; i < full; i += 8) {
-    reprojectLanes8(k, depth + i, xNorm + i, uSource, outU + i, outV + i, outMask + i, bad);
-    uSource = _mm512_add_pd(uSource, step);
+  __mmask16 bad = 0;
+  const int n = intr.width, full = n - n % 16;
+  const double* xNorm = columns.xNorm;
+  const double* uSource = columns.uSource;
+  for (int i = 0; i < full; i += 16) {
+    reprojectLanes16(k, depth + i, xNorm + i, uSource + i, outU + i, outV + i, outMask + i, bad);
   }
   if (full < n) {
-    float z[8], u[8], v[8];
-    uint8_t m[8];
-    for (int l = 0; l < 8; ++l) z[l] = full + l < n ? depth[full + l] : 1.0f;
-    reprojectLanes8(k, z, xNorm + full, uSource, u, v, m, bad);
+    float z[16], u[16], v[16];
+    uint8_t m[16];
+    for (int l = 0; l < 16; ++l) z[l] = full + l < n ? depth[full + l] : 1.0f;
+    reprojectLanes16(k, z, xNorm + full, uSource + full, u, v, m, bad);
     for (int i = full; i < n; ++i) {
       outU[i] = u[i - full];
       outV[i] = v[i - full];
@@ -445,8 +481,13 @@ void detail::groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr,
   checkDepthSize(intr, baseDepth);
   ensureAllocated(out, intr.width, intr.height);
   const Rigid g(targetFromBase);
-  std::vector<double> xNorm(size_t(intr.width + 8), 0.0);  // padded for the row tail
-  for (int i = 0; i < intr.width; ++i) xNorm[size_t(i)] = (i + 0.5 - intr.cx) / intr.fx;
+  std::vector<double> xNorm(size_t(intr.width + kColumnPad), 0.0);
+  std::vector<double> uSource(xNorm.size(), 0.0);
+  for (int i = 0; i < intr.width; ++i) {
+    xNorm[size_t(i)] = (i + 0.5 - intr.cx) / intr.fx;
+    uSource[size_t(i)] = i + 0.5;
+  }
+  const ColumnTables columns{xNorm.data(), uSource.data()};
 
   std::atomic<bool> badDepth{false};
   const RowFunction row = groundTruthRowFunction(isa);
@@ -455,7 +496,7 @@ void detail::groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr,
                     [&](const tbb::blocked_range<int>& rows) {
                       for (int j = rows.begin(); j != rows.end(); ++j) {
                         const size_t o = size_t(j) * w;
-                        if (row(intr, g, xNorm.data(), j, baseDepth.data() + o, out.u.data() + o,
+                        if (row(intr, g, columns, j, baseDepth.data() + o, out.u.data() + o,
                                 out.v.data() + o, out.mask.data() + o)) {
                           badDepth.store(true, std::memory_order_relaxed);
                         }

@@ -283,6 +283,59 @@ TEST(GroundTruth, Sse2KernelAgreesWithTheFusedKernelsToOneFloatUlp) {
   EXPECT_LT(differing, sse2.pixelCount() / 20);  // rare: a double's last bit flips the float
 }
 
+/// Every vector kernel this CPU runs (SSE2 always).
+std::vector<VectorIsa> availableKernels() {
+  std::vector<VectorIsa> isas;
+  for (VectorIsa isa : {VectorIsa::Sse2, VectorIsa::Avx2, VectorIsa::Avx512}) {
+    if (vectorIsaAvailable(isa)) isas.push_back(isa);
+  }
+  return isas;
+}
+
+TEST(GroundTruth, TargetsExactlyOnTheImageBorderFollowTheHalfOpenRuleUnderEveryKernel) {
+  // In frame means 0 <= u_k < W and 0 <= v_k < H. With f = 16, c = (8, 4), Z = 4 and a shift
+  // of 0.125 m every value below is exact in double: f t / Z = 0.5 px, so column 15 lands on
+  // u_k = 16 = W (out), column 0 under the opposite shift on u_k = 0 (in); rows likewise.
+  const Intrinsics intr = Intrinsics::fromFocal(16, 8, 16.0);
+  const std::vector<float> depth(size_t(intr.pixelCount()), 4.0f);
+  for (VectorIsa isa : availableKernels()) {
+    SCOPED_TRACE(vectorIsaName(isa));
+    FlowField flow;
+    detail::groundTruthFlowWith(isa, intr, depth, translation(0.125, 0.125, 0.0), flow);
+    EXPECT_EQ(classAt(flow, 15, 0), PixelClass::OutOfFrame);  // u_k = 16
+    EXPECT_EQ(classAt(flow, 14, 0), PixelClass::Visible);     // u_k = 15
+    EXPECT_EQ(classAt(flow, 0, 7), PixelClass::OutOfFrame);   // v_k = 8
+    EXPECT_EQ(classAt(flow, 0, 6), PixelClass::Visible);      // v_k = 7
+    detail::groundTruthFlowWith(isa, intr, depth, translation(-0.125, -0.125, 0.0), flow);
+    EXPECT_EQ(classAt(flow, 0, 0), PixelClass::Visible);  // u_k = v_k = 0
+    EXPECT_EQ(flow.u[0], -0.5f);
+    EXPECT_EQ(flow.v[0], -0.5f);
+  }
+}
+
+TEST(GroundTruth, TargetAtMinusZeroCountsAsInFrameUnderEveryKernel) {
+  // A degenerate motion whose first row is all -0.0 sends every point to X_k = -0; with the
+  // principal point cx = -0.0 the target u_k = -0 + -0 would be -0.0, which is >= 0 (in
+  // frame) though its sign bit is set. The AVX-512 kernel's unsigned bit-pattern test must
+  // agree with the IEEE comparison of the others.
+  Intrinsics intr = Intrinsics::fromFocal(9, 3, 4.0);
+  intr.cx = -0.0;
+  intr.cy = -0.0;
+  const std::vector<float> depth(size_t(intr.pixelCount()), 2.0f);
+  glm::dmat4 g(1.0);
+  for (int col = 0; col < 4; ++col) g[col][0] = -0.0;  // glm: m[col][row]
+  g[1][1] = 0.0;                                         // v_k = 0 too
+  for (VectorIsa isa : availableKernels()) {
+    SCOPED_TRACE(vectorIsaName(isa));
+    FlowField flow;
+    detail::groundTruthFlowWith(isa, intr, depth, g, flow);
+    for (size_t k = 0; k < flow.pixelCount(); ++k) {
+      EXPECT_EQ(PixelClass(flow.mask[k]), PixelClass::Visible) << k;
+      EXPECT_EQ(flow.u[k], -(float(k % 9) + 0.5f)) << k;  // u_k = 0
+    }
+  }
+}
+
 TEST(GroundTruth, RejectsBadDepthAndSizeMismatch) {
   const Intrinsics intr = Intrinsics::fromFocal(4, 3, 5.0);
   FlowField flow;
