@@ -119,8 +119,9 @@ struct Lanes<4> {
 /// cost of one min() instead of two selects. 2^996 · |d| stays finite for |d| < 2^27.
 constexpr double kSkyScale = 0x1p996;
 
-/// Per-row constants, with the focal lengths folded into R and t:
-/// (fx X_k, fy Y_k, Z_k) = Rf (Z d) + tf, d = (xNorm, yNorm, 1).
+/// The kernel's constants, with the focal lengths folded into R and t:
+/// (fx X_k, fy Y_k, Z_k) = Rf (Z d) + tf, d = (xNorm, yNorm, 1). rowX, rowY, rowZ (Rf's yNorm
+/// and 1 parts) and vSource change per row (setRow), the rest once per frame.
 template <int N>
 struct RowConstants {
   using D = typename Lanes<N>::D;
@@ -141,22 +142,36 @@ template <int N>
   return v;
 }
 
-template <int N>
-[[gnu::always_inline]] inline RowConstants<N> rowConstants(const Intrinsics& intr, const Rigid& g,
-                                                           int row) {
+/// The row-dependent scalars: Rf (0, yNorm, 1) and the source row centre v = row + 0.5.
+struct RowPart {
+  double x, y, z, vSource;
+};
+
+[[gnu::always_inline]] inline RowPart rowPart(const Intrinsics& intr, const Rigid& g, int row) {
   const double yNorm = (row + 0.5 - intr.cy) / intr.fy;
+  return {intr.fx * (g.r[0][1] * yNorm + g.r[0][2]), intr.fy * (g.r[1][1] * yNorm + g.r[1][2]),
+          1.0 * (g.r[2][1] * yNorm + g.r[2][2]), row + 0.5};
+}
+
+template <int N>
+[[gnu::always_inline]] inline void setRow(RowConstants<N>& k, const RowPart& p) {
+  k.rowX = broadcast<N>(p.x);
+  k.rowY = broadcast<N>(p.y);
+  k.rowZ = broadcast<N>(p.z);
+  k.vSource = broadcast<N>(p.vSource);
+}
+
+/// The per-frame constants (the row part is set by setRow).
+template <int N>
+[[gnu::always_inline]] inline RowConstants<N> frameConstants(const Intrinsics& intr,
+                                                             const Rigid& g) {
   const double scale[3] = {intr.fx, intr.fy, 1.0};
-  // Rf d = Rf (xNorm, yNorm, 1): the yNorm and 1 parts are constant along the row.
-  double rowPart[3], col0[3], t[3];
+  double col0[3], t[3];
   for (int r = 0; r < 3; ++r) {
-    rowPart[r] = scale[r] * (g.r[r][1] * yNorm + g.r[r][2]);
     col0[r] = scale[r] * g.r[r][0];
     t[r] = scale[r] * g.t[r];
   }
   RowConstants<N> k;
-  k.rowX = broadcast<N>(rowPart[0]);
-  k.rowY = broadcast<N>(rowPart[1]);
-  k.rowZ = broadcast<N>(rowPart[2]);
   k.r00 = broadcast<N>(col0[0]);
   k.r10 = broadcast<N>(col0[1]);
   k.r20 = broadcast<N>(col0[2]);
@@ -169,7 +184,6 @@ template <int N>
   k.cy = broadcast<N>(intr.cy + 0.0);
   k.width = broadcast<N>(intr.width);
   k.height = broadcast<N>(intr.height);
-  k.vSource = broadcast<N>(row + 0.5);
   return k;
 }
 
@@ -282,18 +296,25 @@ template <int N>
   storeClasses<N>(outMask, inFrame, behind, sky);
 }
 
-/// One image row; returns true if any depth in the row is invalid.
+/// Base-image rows [begin, end) of the whole-image arrays (row-major, `width` per row).
+struct ImageRows {
+  const float* depth;
+  float* u;
+  float* v;
+  uint8_t* mask;
+  int width, begin, end;
+};
+
+/// One image row of n pixels; returns true if any depth in the row is invalid.
 template <int N>
-[[gnu::always_inline]] inline bool groundTruthRowN(const Intrinsics& intr, const Rigid& g,
-                                                   const ColumnTables& columns, int row,
-                                                   const float* depth, float* outU, float* outV,
-                                                   uint8_t* outMask) {
+[[gnu::always_inline]] inline bool groundTruthRowN(const RowConstants<N>& k, int n,
+                                                   const ColumnTables& columns, const float* depth,
+                                                   float* outU, float* outV, uint8_t* outMask) {
   using L = typename Lanes<N>::L;
-  const RowConstants<N> k = rowConstants<N>(intr, g, row);
   const double* xNorm = columns.xNorm;
   const double* uSource = columns.uSource;
   L bad = broadcastL<N>(0);
-  const int n = intr.width, full = n - n % N;
+  const int full = n - n % N;
   for (int i = 0; i < full; i += N) {
     reprojectLanes<N>(k, depth + i, xNorm + i, uSource + i, outU + i, outV + i, outMask + i,
                       bad);
@@ -315,19 +336,34 @@ template <int N>
   return any != 0;
 }
 
-using RowFunction = bool (*)(const Intrinsics&, const Rigid&, const ColumnTables&, int,
-                             const float*, float*, float*, uint8_t*);
+/// The rows of `rows`, the frame constants set up once; true if any depth is invalid.
+template <int N>
+[[gnu::always_inline]] inline bool groundTruthRowsN(const Intrinsics& intr, const Rigid& g,
+                                                    const ColumnTables& columns,
+                                                    const ImageRows& rows) {
+  RowConstants<N> k = frameConstants<N>(intr, g);
+  bool bad = false;
+  for (int j = rows.begin; j < rows.end; ++j) {
+    setRow<N>(k, rowPart(intr, g, j));
+    const size_t o = size_t(j) * size_t(rows.width);
+    bad |= groundTruthRowN<N>(k, rows.width, columns, rows.depth + o, rows.u + o, rows.v + o,
+                              rows.mask + o);
+  }
+  return bad;
+}
 
-bool groundTruthRowSse2(const Intrinsics& intr, const Rigid& g, const ColumnTables& columns,
-                        int row, const float* depth, float* outU, float* outV, uint8_t* outMask) {
-  return groundTruthRowN<2>(intr, g, columns, row, depth, outU, outV, outMask);
+using RowsFunction = bool (*)(const Intrinsics&, const Rigid&, const ColumnTables&,
+                              const ImageRows&);
+
+bool groundTruthRowsSse2(const Intrinsics& intr, const Rigid& g, const ColumnTables& columns,
+                         const ImageRows& rows) {
+  return groundTruthRowsN<2>(intr, g, columns, rows);
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-__attribute__((target("avx2,fma"), flatten)) bool groundTruthRowAvx2(
-    const Intrinsics& intr, const Rigid& g, const ColumnTables& columns, int row,
-    const float* depth, float* outU, float* outV, uint8_t* outMask) {
-  return groundTruthRowN<4>(intr, g, columns, row, depth, outU, outV, outMask);
+__attribute__((target("avx2,fma"), flatten)) bool groundTruthRowsAvx2(
+    const Intrinsics& intr, const Rigid& g, const ColumnTables& columns, const ImageRows& rows) {
+  return groundTruthRowsN<4>(intr, g, columns, rows);
 }
 
 // AVX-512 with intrinsics: GCC 12 splits generic 64-byte vector comparisons into scalar code,
@@ -340,7 +376,7 @@ struct RowConstants8 {
   /// The bit patterns of width and height as unsigned integers. For doubles x and W > 0,
   /// `0 <= x < W` equals `bits(x) < bits(W)` unsigned: non-negative doubles order like their
   /// bits, negative ones and NaN (sign bit or all-ones exponent) compare above W. The one
-  /// exception, x = -0.0, cannot occur: uk = uk' + cx with cx never -0.0 (rowConstants), and
+  /// exception, x = -0.0, cannot occur: uk = uk' + cx with cx never -0.0 (frameConstants), and
   /// an exact-zero sum is +0 unless both addends are -0 (IEEE 754 §6.3).
   __m512i widthBits, heightBits;
 };
@@ -400,28 +436,12 @@ reprojectLanes16(const RowConstants8& k, const float* depth, const double* xNorm
   _mm_storeu_si128(reinterpret_cast<__m128i*>(outMask), cls);
 }
 
-__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"))) bool groundTruthRowAvx512(
-    const Intrinsics& intr, const Rigid& g, const ColumnTables& columns, int row,
-    const float* depth, float* outU, float* outV, uint8_t* outMask) {
-  // The same per-row constants as the generic kernel, broadcast to 8 lanes.
-  const RowConstants<2> c = rowConstants<2>(intr, g, row);
-  RowConstants8 k;
-  k.r00 = _mm512_set1_pd(c.r00[0]);
-  k.r10 = _mm512_set1_pd(c.r10[0]);
-  k.r20 = _mm512_set1_pd(c.r20[0]);
-  k.rowX = _mm512_set1_pd(c.rowX[0]);
-  k.rowY = _mm512_set1_pd(c.rowY[0]);
-  k.rowZ = _mm512_set1_pd(c.rowZ[0]);
-  k.tx = _mm512_set1_pd(c.tx[0]);
-  k.ty = _mm512_set1_pd(c.ty[0]);
-  k.tz = _mm512_set1_pd(c.tz[0]);
-  k.cx = _mm512_set1_pd(c.cx[0]);
-  k.cy = _mm512_set1_pd(c.cy[0]);
-  k.widthBits = _mm512_castpd_si512(_mm512_set1_pd(c.width[0]));
-  k.heightBits = _mm512_castpd_si512(_mm512_set1_pd(c.height[0]));
-  k.vSource = _mm512_set1_pd(c.vSource[0]);
+/// One image row of n pixels; returns true if any depth in the row is invalid.
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"), always_inline)) inline bool
+groundTruthRow8(const RowConstants8& k, int n, const ColumnTables& columns, const float* depth,
+                float* outU, float* outV, uint8_t* outMask) {
   __mmask16 bad = 0;
-  const int n = intr.width, full = n - n % 16;
+  const int full = n - n % 16;
   const double* xNorm = columns.xNorm;
   const double* uSource = columns.uSource;
   for (int i = 0; i < full; i += 16) {
@@ -440,19 +460,48 @@ __attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"))) bool groundTruthRo
   }
   return bad != 0;
 }
+
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl"))) bool groundTruthRowsAvx512(
+    const Intrinsics& intr, const Rigid& g, const ColumnTables& columns, const ImageRows& rows) {
+  // The same constants as the generic kernel, broadcast to 8 lanes.
+  const RowConstants<2> c = frameConstants<2>(intr, g);
+  RowConstants8 k;
+  k.r00 = _mm512_set1_pd(c.r00[0]);
+  k.r10 = _mm512_set1_pd(c.r10[0]);
+  k.r20 = _mm512_set1_pd(c.r20[0]);
+  k.tx = _mm512_set1_pd(c.tx[0]);
+  k.ty = _mm512_set1_pd(c.ty[0]);
+  k.tz = _mm512_set1_pd(c.tz[0]);
+  k.cx = _mm512_set1_pd(c.cx[0]);
+  k.cy = _mm512_set1_pd(c.cy[0]);
+  k.widthBits = _mm512_castpd_si512(_mm512_set1_pd(c.width[0]));
+  k.heightBits = _mm512_castpd_si512(_mm512_set1_pd(c.height[0]));
+  bool bad = false;
+  for (int j = rows.begin; j < rows.end; ++j) {
+    const RowPart p = rowPart(intr, g, j);
+    k.rowX = _mm512_set1_pd(p.x);
+    k.rowY = _mm512_set1_pd(p.y);
+    k.rowZ = _mm512_set1_pd(p.z);
+    k.vSource = _mm512_set1_pd(p.vSource);
+    const size_t o = size_t(j) * size_t(rows.width);
+    bad |= groundTruthRow8(k, rows.width, columns, rows.depth + o, rows.u + o, rows.v + o,
+                           rows.mask + o);
+  }
+  return bad;
+}
 #endif
 
-/// The row kernel for `isa` (Best: activeVectorIsa()); all give the same results.
-RowFunction groundTruthRowFunction(VectorIsa isa) {
+/// The rows kernel for `isa` (Best: activeVectorIsa()); all give the same results.
+RowsFunction groundTruthRowsFunction(VectorIsa isa) {
   if (!vectorIsaAvailable(isa)) {
     throw RuntimeFailure("groundTruthFlow: the requested vector kernel is not available here");
   }
   if (isa == VectorIsa::Best) isa = activeVectorIsa();
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  if (isa == VectorIsa::Avx512) return groundTruthRowAvx512;
-  if (isa == VectorIsa::Avx2) return groundTruthRowAvx2;
+  if (isa == VectorIsa::Avx512) return groundTruthRowsAvx512;
+  if (isa == VectorIsa::Avx2) return groundTruthRowsAvx2;
 #endif
-  return groundTruthRowSse2;
+  return groundTruthRowsSse2;
 }
 
 #pragma GCC diagnostic pop
@@ -490,16 +539,14 @@ void detail::groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr,
   const ColumnTables columns{xNorm.data(), uSource.data()};
 
   std::atomic<bool> badDepth{false};
-  const RowFunction row = groundTruthRowFunction(isa);
-  const size_t w = size_t(intr.width);
+  const RowsFunction kernel = groundTruthRowsFunction(isa);
   tbb::parallel_for(tbb::blocked_range<int>(0, intr.height, kRowGrain),
-                    [&](const tbb::blocked_range<int>& rows) {
-                      for (int j = rows.begin(); j != rows.end(); ++j) {
-                        const size_t o = size_t(j) * w;
-                        if (row(intr, g, columns, j, baseDepth.data() + o, out.u.data() + o,
-                                out.v.data() + o, out.mask.data() + o)) {
-                          badDepth.store(true, std::memory_order_relaxed);
-                        }
+                    [&](const tbb::blocked_range<int>& range) {
+                      const ImageRows rows{baseDepth.data(), out.u.data(), out.v.data(),
+                                           out.mask.data(),   intr.width,   range.begin(),
+                                           range.end()};
+                      if (kernel(intr, g, columns, rows)) {
+                        badDepth.store(true, std::memory_order_relaxed);
                       }
                     });
   if (badDepth.load()) throwBadDepth(intr, baseDepth);
