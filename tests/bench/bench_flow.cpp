@@ -21,6 +21,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -363,6 +364,13 @@ void writeNpy(const std::string& path, const std::vector<size_t>& shape, const f
 }
 
 int dumpDepth(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    std::fprintf(stderr, "bench_flow: error: %s: cannot create the directory (%s)\n", dir.c_str(),
+                 ec.message().c_str());
+    return 2;
+  }
   std::string json = "{\n  \"views\": [\n";
   bool first = true;
   for (auto [w, h] : {std::pair{320, 240}, std::pair{1920, 1080}}) {
@@ -405,7 +413,12 @@ int dumpDepth(const std::string& dir) {
 
 int main(int argc, char** argv) {
   if (argc == 3 && std::strcmp(argv[1], "--dump-depth") == 0) {
-    return warpcheck::dumpDepth(argv[2]);
+    try {
+      return warpcheck::dumpDepth(argv[2]);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_flow: error: %s\n", e.what());
+      return 2;
+    }
   }
   // --threads N (first argument): cap TBB's parallelism, e.g. 1 for stable CPU-time numbers on
   // a shared machine.
