@@ -226,9 +226,10 @@ TEST(GroundTruth, BitIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(one.mask, two.mask);
 }
 
-/// Odd width: exercises the kernels' padded row tails. Includes sky, behind and out of frame.
-FlowField groundTruthWithKernel(VectorIsa isa) {
-  const Intrinsics intr = Intrinsics::fromHfov(101, 37, 75.0);
+/// Odd width by default: exercises the kernels' padded row tails (AVX-512 works 16 pixels at a
+/// time, the others 4 or 2). Includes sky, behind and out of frame.
+FlowField groundTruthWithKernel(VectorIsa isa, int width = 101) {
+  const Intrinsics intr = Intrinsics::fromHfov(width, 37, 75.0);
   std::vector<float> depth(size_t(intr.pixelCount()));
   for (size_t k = 0; k < depth.size(); ++k) {
     depth[k] = (k % 9 == 0) ? kInf : 0.3f + float((k * 7919) % 1000) * 0.07f;
@@ -247,6 +248,14 @@ bool sameBits(const std::vector<float>& a, const std::vector<float>& b) {
 TEST(GroundTruth, FusedKernelsAvx2AndAvx512AreBitIdentical) {
   if (!vectorIsaAvailable(VectorIsa::Avx2) || !vectorIsaAvailable(VectorIsa::Avx512)) {
     GTEST_SKIP() << "needs both AVX2 and AVX-512";
+  }
+  for (int width : {1, 15, 16, 17, 48}) {  // no full block, only blocks, and tails of 1 and 15
+    SCOPED_TRACE(width);
+    const FlowField a = groundTruthWithKernel(VectorIsa::Avx2, width);
+    const FlowField b = groundTruthWithKernel(VectorIsa::Avx512, width);
+    EXPECT_TRUE(sameBits(a.u, b.u));
+    EXPECT_TRUE(sameBits(a.v, b.v));
+    EXPECT_EQ(a.mask, b.mask);
   }
   const FlowField avx2 = groundTruthWithKernel(VectorIsa::Avx2);
   const FlowField avx512 = groundTruthWithKernel(VectorIsa::Avx512);
