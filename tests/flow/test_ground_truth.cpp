@@ -14,6 +14,7 @@
 #include <fstream>
 #include <glm/gtc/matrix_transform.hpp>
 #include <limits>
+#include <random>
 #include <vector>
 
 #include "depth_image_warp.h"
@@ -342,6 +343,73 @@ TEST(GroundTruth, TargetAtMinusZeroCountsAsInFrameUnderEveryKernel) {
       EXPECT_EQ(PixelClass(flow.mask[k]), PixelClass::Visible) << k;
       EXPECT_EQ(flow.u[k], -(float(k % 9) + 0.5f)) << k;  // u_k = 0
     }
+  }
+}
+
+/// The exact flow and class of one pixel, written independently of the kernels: glm's double
+/// matrix product and Camera::project, the sky as a rotated direction (DESIGN.md §3).
+struct ReferencePixel {
+  double u, v;  // NaN when behind
+  PixelClass cls;
+};
+
+ReferencePixel referenceReprojection(const Camera& cam, const glm::dmat4& g, int i, int j,
+                                     float depth) {
+  const double us = i + 0.5, vs = j + 0.5;
+  const glm::dvec3 d = cam.directionAt(us, vs);
+  const bool sky = std::isinf(depth);
+  const glm::dvec3 pk = sky ? glm::dmat3(g) * d : glm::dvec3(g * glm::dvec4(d * double(depth), 1));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!(pk.z > 0.0)) return {nan, nan, sky ? PixelClass::Sky : PixelClass::Behind};
+  const glm::dvec2 uv = cam.project(pk);
+  const Intrinsics& in = cam.intrinsics;
+  const bool inFrame = uv.x >= 0 && uv.x < in.width && uv.y >= 0 && uv.y < in.height;
+  return {uv.x - us, uv.y - vs,
+          sky ? PixelClass::Sky : (inFrame ? PixelClass::Visible : PixelClass::OutOfFrame)};
+}
+
+TEST(GroundTruth, EveryKernelMatchesAnIndependentDoubleReprojection) {
+  // Off-centre principal point, a width that leaves a tail for every kernel, depths from 0.5 m
+  // to 3 km plus sky, and random rigid motions up to 20° and 5 m. The kernels fold f into R
+  // and t and fuse multiply-adds, so their doubles differ from this reference by a few ulps of
+  // u_k (~1e-13 px); stored as float they agree to one float ulp of the flow.
+  Camera cam;
+  cam.intrinsics = Intrinsics{53, 29, 40.0, 41.0, 25.3, 13.9};
+  std::mt19937 rng(20261215);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<float> depth(size_t(cam.intrinsics.pixelCount()));
+  for (float& z : depth) {
+    z = unit(rng) > 0.8 ? kInf : float(0.5 * std::pow(6000.0, 0.5 * (unit(rng) + 1.0)));
+  }
+  size_t counts[5] = {};
+  for (int trial = 0; trial < 6; ++trial) {
+    const glm::dvec3 axis = glm::normalize(glm::dvec3(unit(rng), unit(rng), unit(rng)));
+    const glm::dmat4 g = translation(5 * unit(rng), 5 * unit(rng), 5 * unit(rng)) *
+                         rotation(glm::radians(20.0 * unit(rng)), axis);
+    for (VectorIsa isa : availableKernels()) {
+      SCOPED_TRACE(::testing::Message() << vectorIsaName(isa) << ", motion " << trial);
+      FlowField flow;
+      detail::groundTruthFlowWith(isa, cam.intrinsics, depth, g, flow);
+      for (int j = 0; j < cam.intrinsics.height; ++j) {
+        for (int i = 0; i < cam.intrinsics.width; ++i) {
+          const size_t k = size_t(j) * size_t(cam.intrinsics.width) + size_t(i);
+          const ReferencePixel ref = referenceReprojection(cam, g, i, j, depth[k]);
+          ASSERT_EQ(classAt(flow, i, j), ref.cls) << i << "," << j;
+          ++counts[int(ref.cls)];
+          if (std::isnan(ref.u)) {
+            EXPECT_TRUE(std::isnan(flow.u[k]) && std::isnan(flow.v[k])) << i << "," << j;
+            continue;
+          }
+          // One float ulp of the flow (2^-23 relative) plus 1e-9 px for the doubles' spread.
+          EXPECT_NEAR(flow.u[k], ref.u, std::abs(ref.u) * 0x1p-23 + 1e-9) << i << "," << j;
+          EXPECT_NEAR(flow.v[k], ref.v, std::abs(ref.v) * 0x1p-23 + 1e-9) << i << "," << j;
+        }
+      }
+    }
+  }
+  for (PixelClass c :
+       {PixelClass::Visible, PixelClass::OutOfFrame, PixelClass::Behind, PixelClass::Sky}) {
+    EXPECT_GT(counts[int(c)], 0u) << "class " << int(c) << " never occurred";
   }
 }
 
