@@ -150,7 +150,7 @@ struct RowPart {
 [[gnu::always_inline]] inline RowPart rowPart(const Intrinsics& intr, const Rigid& g, int row) {
   const double yNorm = (row + 0.5 - intr.cy) / intr.fy;
   return {intr.fx * (g.r[0][1] * yNorm + g.r[0][2]), intr.fy * (g.r[1][1] * yNorm + g.r[1][2]),
-          1.0 * (g.r[2][1] * yNorm + g.r[2][2]), row + 0.5};
+          g.r[2][1] * yNorm + g.r[2][2], row + 0.5};
 }
 
 template <int N>

@@ -250,7 +250,8 @@ TEST(GroundTruth, FusedKernelsAvx2AndAvx512AreBitIdentical) {
   if (!vectorIsaAvailable(VectorIsa::Avx2) || !vectorIsaAvailable(VectorIsa::Avx512)) {
     GTEST_SKIP() << "needs both AVX2 and AVX-512";
   }
-  for (int width : {1, 15, 16, 17, 48}) {  // no full block, only blocks, and tails of 1 and 15
+  // No full block, only blocks, tails of 1 and 15, and the default 101 (tail 5).
+  for (int width : {1, 15, 16, 17, 48, 101}) {
     SCOPED_TRACE(width);
     const FlowField a = groundTruthWithKernel(VectorIsa::Avx2, width);
     const FlowField b = groundTruthWithKernel(VectorIsa::Avx512, width);
@@ -259,10 +260,6 @@ TEST(GroundTruth, FusedKernelsAvx2AndAvx512AreBitIdentical) {
     EXPECT_EQ(a.mask, b.mask);
   }
   const FlowField avx2 = groundTruthWithKernel(VectorIsa::Avx2);
-  const FlowField avx512 = groundTruthWithKernel(VectorIsa::Avx512);
-  EXPECT_TRUE(sameBits(avx2.u, avx512.u));
-  EXPECT_TRUE(sameBits(avx2.v, avx512.v));
-  EXPECT_EQ(avx2.mask, avx512.mask);
   for (auto c :
        {PixelClass::Visible, PixelClass::OutOfFrame, PixelClass::Behind, PixelClass::Sky}) {
     EXPECT_GT(std::count(avx2.mask.begin(), avx2.mask.end(), uint8_t(c)), 0) << int(c);
