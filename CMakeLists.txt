@@ -37,6 +37,13 @@ target_compile_definitions(warpcheck_flags INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENA
                                                      WARPCHECK_VERSION="${PROJECT_VERSION}")
 install(TARGETS warpcheck_warnings warpcheck_flags EXPORT warpcheckTargets)
 
+# Headers are included with their layer as prefix, <warpcheck/flow/ground_truth.h>, in the tree
+# as after `cmake --install`, so a consumer's own camera.h can never shadow ours: the build
+# include directory holds one link, warpcheck -> the source root.
+set(WARPCHECK_BUILD_INCLUDE_DIR ${PROJECT_BINARY_DIR}/include)
+file(MAKE_DIRECTORY ${WARPCHECK_BUILD_INCLUDE_DIR})
+file(CREATE_LINK ${PROJECT_SOURCE_DIR} ${WARPCHECK_BUILD_INCLUDE_DIR}/warpcheck SYMBOLIC)
+
 add_subdirectory(raytrace)
 add_subdirectory(flow)
 add_subdirectory(validate)

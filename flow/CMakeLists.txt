@@ -9,8 +9,8 @@ add_library(warpcheck_flow
 add_library(warpcheck::flow ALIAS warpcheck_flow)
 set_target_properties(warpcheck_flow PROPERTIES EXPORT_NAME flow OUTPUT_NAME warpcheck_flow)
 target_include_directories(warpcheck_flow PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/warpcheck/flow>)
+  $<BUILD_INTERFACE:${WARPCHECK_BUILD_INCLUDE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(warpcheck_flow
   PUBLIC warpcheck::raytrace
   PRIVATE OpenEXR::OpenEXR Imath::Imath OpenImageIO::OpenImageIO warpcheck_warnings)

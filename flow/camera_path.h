@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "motion.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/flow/motion.h>
 
 namespace warpcheck {
 

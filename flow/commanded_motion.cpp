@@ -1,9 +1,9 @@
-#include "commanded_motion.h"
+#include <warpcheck/flow/commanded_motion.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "camera_path.h"
+#include <warpcheck/flow/camera_path.h>
 
 namespace warpcheck {
 

@@ -6,7 +6,7 @@
 ///
 /// This is the rule of the `run`/`paper` sequences (validate/sequence.cpp); `dataset` uses it
 /// too, so a dataset's di-incremental, lf-incremental and p0 match what `run` evaluates.
-#include "motion.h"
+#include <warpcheck/flow/motion.h>
 
 namespace warpcheck {
 

@@ -1,4 +1,4 @@
-#include "dataset.h"
+#include <warpcheck/flow/dataset.h>
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -10,18 +10,18 @@
 #include <optional>
 #include <utility>
 
-#include "atomic_file.h"
-#include "camera_path.h"
-#include "commanded_motion.h"
-#include "depth_image_warp.h"
-#include "exr_io.h"
-#include "flow_io.h"
-#include "ground_truth.h"
-#include "input_error.h"
-#include "linearized_flow.h"
-#include "renderer.h"
-#include "scene.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/flow/commanded_motion.h>
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
 

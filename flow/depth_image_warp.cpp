@@ -1,12 +1,12 @@
-#include "depth_image_warp.h"
+#include <warpcheck/flow/depth_image_warp.h>
 
 #include <fmt/format.h>
 
 #include <cmath>
 #include <limits>
 
-#include "input_error.h"
-#include "vector_rows.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/vector_rows.h>
 
 namespace warpcheck {
 

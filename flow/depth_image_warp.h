@@ -16,9 +16,9 @@
 #include <span>
 #include <vector>
 
-#include "camera.h"
-#include "flow_field.h"
-#include "motion.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/flow/flow_field.h>
+#include <warpcheck/flow/motion.h>
 
 namespace warpcheck {
 

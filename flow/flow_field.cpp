@@ -1,4 +1,4 @@
-#include "flow_field.h"
+#include <warpcheck/flow/flow_field.h>
 
 #include <cmath>
 

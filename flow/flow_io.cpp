@@ -1,4 +1,4 @@
-#include "flow_io.h"
+#include <warpcheck/flow/flow_io.h>
 
 #include <ImathBox.h>
 #include <ImathVec.h>
@@ -27,10 +27,10 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "atomic_file.h"
-#include "camera.h"
-#include "frame.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

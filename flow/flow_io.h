@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-#include "flow_field.h"
+#include <warpcheck/flow/flow_field.h>
 
 namespace warpcheck {
 

@@ -1,4 +1,4 @@
-#include "ground_truth.h"
+#include <warpcheck/flow/ground_truth.h>
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
@@ -12,10 +12,10 @@
 #include <immintrin.h>
 #endif
 
-#include "input_error.h"
-#include "motion.h"
-#include "renderer.h"
-#include "scene.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/motion.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 

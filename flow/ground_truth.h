@@ -9,9 +9,9 @@
 #include <glm/glm.hpp>
 #include <span>
 
-#include "camera.h"
-#include "flow_field.h"
-#include "vector_isa.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/flow/flow_field.h>
+#include <warpcheck/flow/vector_isa.h>
 
 namespace warpcheck {
 

@@ -1,10 +1,10 @@
-#include "linearized_flow.h"
+#include <warpcheck/flow/linearized_flow.h>
 
 #include <cmath>
 #include <limits>
 
-#include "depth_image_warp.h"
-#include "vector_rows.h"
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/flow/vector_rows.h>
 
 namespace warpcheck {
 

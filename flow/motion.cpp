@@ -1,4 +1,4 @@
-#include "motion.h"
+#include <warpcheck/flow/motion.h>
 
 #include <algorithm>
 #include <cmath>

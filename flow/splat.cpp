@@ -1,4 +1,4 @@
-#include "splat.h"
+#include <warpcheck/flow/splat.h>
 
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
@@ -8,8 +8,8 @@
 #include <atomic>
 #include <bit>
 
-#include "camera.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

@@ -13,7 +13,7 @@
 #include <span>
 #include <vector>
 
-#include "flow_field.h"
+#include <warpcheck/flow/flow_field.h>
 
 namespace warpcheck {
 

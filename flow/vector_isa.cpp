@@ -1,9 +1,9 @@
-#include "vector_isa.h"
+#include <warpcheck/flow/vector_isa.h>
 
 #include <atomic>
 
-#include "input_error.h"
-#include "vector_rows.h"  // WARPCHECK_VECTOR_ISA_DISPATCH
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/vector_rows.h>  // WARPCHECK_VECTOR_ISA_DISPATCH
 
 namespace warpcheck {
 

@@ -4,7 +4,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include "vector_isa.h"
+#include <warpcheck/flow/vector_isa.h>
 
 namespace warpcheck {
 

@@ -9,8 +9,8 @@ add_library(warpcheck_raytrace
 add_library(warpcheck::raytrace ALIAS warpcheck_raytrace)
 set_target_properties(warpcheck_raytrace PROPERTIES EXPORT_NAME raytrace OUTPUT_NAME warpcheck_raytrace)
 target_include_directories(warpcheck_raytrace PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/warpcheck/raytrace>)
+  $<BUILD_INTERFACE:${WARPCHECK_BUILD_INCLUDE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(warpcheck_raytrace
   PUBLIC embree glm::glm nlohmann_json::nlohmann_json fmt::fmt TBB::tbb warpcheck_flags
   PRIVATE OpenEXR::OpenEXR Imath::Imath OpenImageIO::OpenImageIO warpcheck_warnings)

@@ -1,4 +1,4 @@
-#include "atomic_file.h"
+#include <warpcheck/raytrace/atomic_file.h>
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

@@ -1,11 +1,11 @@
-#include "camera.h"
+#include <warpcheck/raytrace/camera.h>
 
 #include <fmt/format.h>
 
 #include <cmath>
 
-#include "input_error.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
 

@@ -1,8 +1,8 @@
-#include "embree_handles.h"
+#include <warpcheck/raytrace/embree_handles.h>
 
 #include <fmt/format.h>
 
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

@@ -1,4 +1,4 @@
-#include "exr_io.h"
+#include <warpcheck/raytrace/exr_io.h>
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -19,8 +19,8 @@
 #include <limits>
 #include <mutex>
 
-#include "atomic_file.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

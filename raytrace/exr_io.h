@@ -30,7 +30,7 @@
 #include <string_view>
 #include <vector>
 
-#include "frame.h"
+#include <warpcheck/raytrace/frame.h>
 
 namespace warpcheck {
 

@@ -1,4 +1,4 @@
-#include "forest.h"
+#include <warpcheck/raytrace/forest.h>
 
 #include <tbb/parallel_for.h>
 
@@ -8,7 +8,7 @@
 #include <limits>
 #include <numbers>
 
-#include "heightfield.h"
+#include <warpcheck/raytrace/heightfield.h>
 
 namespace warpcheck {
 

@@ -6,7 +6,7 @@
 #include <glm/glm.hpp>
 #include <vector>
 
-#include "scene_desc.h"
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 

@@ -1,4 +1,4 @@
-#include "frame.h"
+#include <warpcheck/raytrace/frame.h>
 
 namespace warpcheck {
 

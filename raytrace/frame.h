@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
+#include <warpcheck/raytrace/camera.h>
 
 namespace warpcheck {
 

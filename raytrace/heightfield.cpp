@@ -1,4 +1,4 @@
-#include "heightfield.h"
+#include <warpcheck/raytrace/heightfield.h>
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -8,7 +8,7 @@
 #include <cmath>
 #include <limits>
 
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

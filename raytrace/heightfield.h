@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "scene_desc.h"
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 

@@ -1,4 +1,4 @@
-#include "image_io.h"
+#include <warpcheck/raytrace/image_io.h>
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -7,26 +7,12 @@
 #include <cmath>
 #include <limits>
 
-#include "atomic_file.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 
 namespace {
-
-OIIO::TypeDesc toOiio(ImageStorage storage) {
-  switch (storage) {
-    case ImageStorage::UInt8:
-      return OIIO::TypeDesc::UINT8;
-    case ImageStorage::UInt16:
-      return OIIO::TypeDesc::UINT16;
-    case ImageStorage::Half:
-      return OIIO::TypeDesc::HALF;
-    case ImageStorage::Float:
-      return OIIO::TypeDesc::FLOAT;
-  }
-  return OIIO::TypeDesc::FLOAT;
-}
 
 void checkWriteSize(int width, int height, int channels) {
   if (width < 1 || height < 1 || channels < 1 || channels > kMaxImageChannels) {
@@ -63,11 +49,6 @@ void writeImage8(const std::string& path, int width, int height, int channels,
 void writeImage16(const std::string& path, int width, int height, int channels,
                   const uint16_t* pixels) {
   writeImage(path, width, height, channels, OIIO::TypeDesc::UINT16, pixels, OIIO::TypeDesc::UINT16);
-}
-
-void writeImageFloat(const std::string& path, int width, int height, int channels,
-                     const float* pixels, ImageStorage storage) {
-  writeImage(path, width, height, channels, OIIO::TypeDesc::FLOAT, pixels, toOiio(storage));
 }
 
 ImageFloat readImageFloat(const std::string& path) {

@@ -8,22 +8,15 @@
 #include <string>
 #include <vector>
 
-#include "frame.h"
+#include <warpcheck/raytrace/frame.h>
 
 namespace warpcheck {
-
-/// How float samples are stored in the file. Integer storage maps [0, 1] to the full range
-/// (rounded, clamped); formats that cannot hold the type fall back to the nearest one
-/// OpenImageIO supports (e.g. PNG holds only UInt8/UInt16).
-enum class ImageStorage { UInt8, UInt16, Half, Float };
 
 /// Interleaved, row-major, top row first: pixel (i, j) channel c at (j * width + i) * channels + c.
 void writeImage8(const std::string& path, int width, int height, int channels,
                  const uint8_t* pixels);
 void writeImage16(const std::string& path, int width, int height, int channels,
                   const uint16_t* pixels);
-void writeImageFloat(const std::string& path, int width, int height, int channels,
-                     const float* pixels, ImageStorage storage = ImageStorage::Float);
 
 /// An image read as float samples (integer formats are normalised to [0, 1]: value / 255 or
 /// value / 65535, exactly invertible with a round to nearest).

@@ -1,4 +1,4 @@
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

@@ -15,7 +15,7 @@ class InputError : public std::runtime_error {
 
   const std::string& file() const { return file_; }
   const std::string& where() const { return where_; }
-  const std::string& what_part() const { return what_; }
+  const std::string& whatPart() const { return what_; }
 
  private:
   std::string file_, where_, what_;

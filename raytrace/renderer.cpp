@@ -1,4 +1,4 @@
-#include "renderer.h"
+#include <warpcheck/raytrace/renderer.h>
 
 #include <fmt/format.h>
 #include <pmmintrin.h>
@@ -10,11 +10,11 @@
 #include <cmath>
 #include <limits>
 
-#include "forest.h"
-#include "heightfield.h"
-#include "input_error.h"
-#include "scene.h"
-#include "shading.h"
+#include <warpcheck/raytrace/forest.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/shading.h>
 
 namespace warpcheck {
 

@@ -6,8 +6,8 @@
 
 #include <span>
 
-#include "camera.h"
-#include "frame.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/frame.h>
 
 namespace warpcheck {
 

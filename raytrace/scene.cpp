@@ -1,4 +1,4 @@
-#include "scene.h"
+#include <warpcheck/raytrace/scene.h>
 
 #include <fmt/format.h>
 
@@ -6,10 +6,10 @@
 #include <chrono>
 #include <cstring>
 
-#include "embree_handles.h"
-#include "forest.h"
-#include "heightfield.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/embree_handles.h>
+#include <warpcheck/raytrace/forest.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

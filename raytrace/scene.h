@@ -8,7 +8,7 @@
 #include <span>
 #include <string>
 
-#include "scene_desc.h"
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 
@@ -40,7 +40,6 @@ class Scene {
   /// Seconds spent building (commit) the Embree scene.
   double buildSeconds() const;
 
-  // Additions by the raytrace engineer (additive).
   /// Seconds spent generating the heightfield (noise or image decoding) and planting trees.
   double generateSeconds() const;
   /// Bytes Embree holds for the whole scene after commit (geometry buffers and BVHs), from

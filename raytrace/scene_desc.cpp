@@ -1,12 +1,12 @@
-#include "scene_desc.h"
+#include <warpcheck/raytrace/scene_desc.h>
 
 #include <fmt/format.h>
 
 #include <cmath>
 #include <filesystem>
 
-#include "input_error.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
 
@@ -128,18 +128,6 @@ ShadingDesc parseShading(JsonObject o) {
 }
 
 }  // namespace
-
-const char* terrainGeometryName(TerrainGeometry geometry) {
-  switch (geometry) {
-    case TerrainGeometry::Grid:
-      return "grid";
-    case TerrainGeometry::Triangles:
-      return "triangles";
-    case TerrainGeometry::Quads:
-      return "quads";
-  }
-  return "?";
-}
 
 uint64_t SceneDesc::seed() const {
   if (terrain.type == TerrainDesc::Type::Procedural) return terrain.procedural.seed;

@@ -19,7 +19,6 @@ inline constexpr long long kMaxTerrainVertices = 1LL << 25;
 /// docs/raytrace-notes.md). All three split each grid cell along the same diagonal, so
 /// Scene::terrainHeight() is exact for each.
 enum class TerrainGeometry { Grid, Triangles, Quads };
-const char* terrainGeometryName(TerrainGeometry geometry);
 
 /// "terrain": {"type": "procedural", ...}: seeded fractal value noise (fBm).
 struct ProceduralTerrainDesc {

@@ -1,10 +1,10 @@
-#include "shading.h"
+#include <warpcheck/raytrace/shading.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-#include "heightfield.h"
+#include <warpcheck/raytrace/heightfield.h>
 
 namespace warpcheck {
 

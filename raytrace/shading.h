@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <glm/glm.hpp>
 
-#include "scene_desc.h"
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 

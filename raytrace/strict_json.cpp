@@ -1,4 +1,4 @@
-#include "strict_json.h"
+#include <warpcheck/raytrace/strict_json.h>
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 

@@ -1,5 +1,5 @@
 #pragma once
-/// Strict JSON reading for every input file (scenes, cameras, paths, experiments, sweeps):
+/// Strict JSON reading for every input file (scenes, cameras, camera paths, experiments):
 /// unknown keys, wrong types, NaN/inf and out-of-range values are InputErrors naming the file,
 /// the JSON path, the value and the rule (DESIGN.md §8; pbrt-v4's ReportUnused).
 #include <cstdint>

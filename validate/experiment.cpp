@@ -1,12 +1,12 @@
-#include "experiment.h"
+#include <warpcheck/validate/experiment.h>
 
 #include <fmt/format.h>
 
 #include <cmath>
 #include <filesystem>
 
-#include "input_error.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
 

@@ -1,13 +1,12 @@
-#include "experiment_runner.h"
+#include <warpcheck/validate/experiment_runner.h>
 
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cmath>
 
-#include "camera_path.h"
-#include "progress.h"
-#include "scene.h"
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 
@@ -30,7 +29,7 @@ void applyOverrides(const ExperimentConfig& c, CameraPath& path) {
 }  // namespace
 
 ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::string& command,
-                                bool showProgress) {
+                                const ExperimentProgress& onProgress) {
   const auto start = std::chrono::steady_clock::now();
   const Scene scene = Scene::load(config.sceneFile);
   const auto height = [&scene](double x, double y) { return scene.terrainHeight(x, y); };
@@ -43,8 +42,11 @@ ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::strin
   }
 
   ExperimentOutcome outcome;
-  ProgressLine progress(config.name, totalFrames, showProgress && stderrIsTerminal());
+  const auto report = [&](const std::string& label, long long done) {
+    if (onProgress) onProgress(label, done, totalFrames);
+  };
   long long doneBefore = 0;
+  std::string label = config.name;
   for (size_t s = 0; s < config.sequences.size(); ++s) {
     RunOptions options;
     options.occlusion = config.occlusion;
@@ -52,12 +54,12 @@ ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::strin
     options.timingRepeats = config.timingRepeats;
     options.searchLongestInterval = config.searchLongestInterval;
     options.searchThresholdPx = config.sequences[s].refresh.thresholdPx;
-    progress.setLabel(fmt::format("{} [{}]", config.name, config.sequences[s].name));
-    options.onFrame = [&](int done, int) { progress.update(doneBefore + done); };
+    label = fmt::format("{} [{}]", config.name, config.sequences[s].name);
+    options.onFrame = [&](int done, int) { report(label, doneBefore + done); };
     outcome.sequences.push_back(runSequence(scene, paths[s], config.sequences[s], options));
     doneBefore += (long long)paths[s].worldFromCamera.size();
   }
-  progress.finish();
+  report(label, doneBefore);
   outcome.metadata = collectRunMetadata(command);
   outcome.metadata.wallSeconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

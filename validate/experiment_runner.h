@@ -1,12 +1,13 @@
 #pragma once
 /// Runs a whole experiment (every sequence of an experiment file) and writes its results:
 /// the library side of `warpcheck run` and `warpcheck paper`.
+#include <functional>
 #include <string>
 #include <vector>
 
-#include "experiment.h"
-#include "results_writer.h"
-#include "sequence.h"
+#include <warpcheck/validate/experiment.h>
+#include <warpcheck/validate/run_metadata.h>
+#include <warpcheck/validate/sequence.h>
 
 namespace warpcheck {
 
@@ -15,9 +16,14 @@ struct ExperimentOutcome {
   RunMetadata metadata;
 };
 
+/// Progress of a whole experiment: the running sequence's label ("<experiment> [<sequence>]"),
+/// frames done and frames in all sequences. The engine only reports; a front-end draws.
+using ExperimentProgress =
+    std::function<void(const std::string& label, long long done, long long total)>;
+
 /// Validates every input (scene, every path) before any work, then runs each sequence.
-/// `showProgress` draws a progress line on a terminal.
+/// `onProgress`, when set, is called after every frame and once more at the end.
 ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::string& command,
-                                bool showProgress);
+                                const ExperimentProgress& onProgress = {});
 
 }  // namespace warpcheck

@@ -1,4 +1,4 @@
-#include "gain.h"
+#include <warpcheck/validate/gain.h>
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "metrics.h"
+#include <warpcheck/validate/metrics.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -9,7 +9,7 @@
 #include <limits>
 #include <numbers>
 
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 namespace {
@@ -56,7 +56,7 @@ void countClass(MaskCounts& counts, PixelClass cls) {
   switch (cls) {
     case PixelClass::Visible: ++counts.visible; break;
     case PixelClass::Occluded: ++counts.occluded; break;
-    case PixelClass::OutOfFrame: ++counts.out_of_frame; break;
+    case PixelClass::OutOfFrame: ++counts.outOfFrame; break;
     case PixelClass::Behind: ++counts.behind; break;
     case PixelClass::Sky: ++counts.sky; break;
   }
@@ -151,7 +151,7 @@ void accumulate(detail::SetPartial& total, const detail::SetPartial& row) {
 void accumulate(MaskCounts& total, const MaskCounts& row) {
   total.visible += row.visible;
   total.occluded += row.occluded;
-  total.out_of_frame += row.out_of_frame;
+  total.outOfFrame += row.outOfFrame;
   total.behind += row.behind;
   total.sky += row.sky;
 }
@@ -174,34 +174,34 @@ void fillPercentiles(std::vector<double>& values, FlowStats& stats) {
                k99 = nearestRankIndex(99, n);
   const auto at = [&](size_t k) { return values.begin() + std::ptrdiff_t(k); };
   std::nth_element(values.begin(), at(k95), values.end());
-  stats.p95_px = values[k95];
+  stats.p95Px = values[k95];
   if (k99 > k95) std::nth_element(at(k95 + 1), at(k99), values.end());
-  stats.p99_px = values[k99];
+  stats.p99Px = values[k99];
   if (k50 < k95) std::nth_element(values.begin(), at(k50), at(k95));
-  stats.p50_px = values[k50];
+  stats.p50Px = values[k50];
 }
 
 FlowStats finishStats(const detail::SetPartial& p, int width) {
   FlowStats s;
   s.count = p.count;
   s.missing = p.missing;
-  s.truth_missing = p.truthMissing;
+  s.truthMissing = p.truthMissing;
   if (p.count == 0) {
-    s.mean_px = s.rms_px = s.max_px = s.p50_px = s.p95_px = s.p99_px = kNaN;
-    s.over05_frac = s.over1_frac = s.over3_frac = s.fl_frac = s.aae_deg = kNaN;
+    s.meanPx = s.rmsPx = s.maxPx = s.p50Px = s.p95Px = s.p99Px = kNaN;
+    s.over05Frac = s.over1Frac = s.over3Frac = s.flFrac = s.aaeDeg = kNaN;
     return s;
   }
   const double n = double(p.count);
-  s.mean_px = p.sum / n;
-  s.rms_px = std::sqrt(p.sumSq / n);
-  s.max_px = p.max;
-  s.max_i = int(p.maxIndex % width);
-  s.max_j = int(p.maxIndex / width);
-  s.over05_frac = double(p.over05) / n;
-  s.over1_frac = double(p.over1) / n;
-  s.over3_frac = double(p.over3) / n;
-  s.fl_frac = double(p.fl) / n;
-  s.aae_deg = p.sumAngle / n;
+  s.meanPx = p.sum / n;
+  s.rmsPx = std::sqrt(p.sumSq / n);
+  s.maxPx = p.max;
+  s.maxI = int(p.maxIndex % width);
+  s.maxJ = int(p.maxIndex / width);
+  s.over05Frac = double(p.over05) / n;
+  s.over1Frac = double(p.over1) / n;
+  s.over3Frac = double(p.over3) / n;
+  s.flFrac = double(p.fl) / n;
+  s.aaeDeg = p.sumAngle / n;
   return s;
 }
 
@@ -279,9 +279,9 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
 }
 
 std::vector<std::pair<std::string, double>> statColumns(const FlowStats& st) {
-  const double values[] = {st.mean_px,     st.rms_px,     st.max_px,     st.p50_px,
-                           st.p95_px,      st.p99_px,     st.over05_frac, st.over1_frac,
-                           st.over3_frac,  st.fl_frac,    st.aae_deg};
+  const double values[] = {st.meanPx,     st.rmsPx,     st.maxPx,     st.p50Px,
+                           st.p95Px,      st.p99Px,     st.over05Frac, st.over1Frac,
+                           st.over3Frac,  st.flFrac,    st.aaeDeg};
   static_assert(std::size(values) == std::size(kStatNames));
   std::vector<std::pair<std::string, double>> columns;
   columns.reserve(std::size(values));

@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "flow_field.h"
+#include <warpcheck/flow/flow_field.h>
 
 namespace warpcheck {
 
@@ -23,20 +23,20 @@ namespace warpcheck {
 struct FlowStats {
   size_t count = 0;          ///< pixels in the set with a finite truth and a finite estimate
   size_t missing = 0;        ///< pixels in the set whose ESTIMATE is non-finite (excluded)
-  size_t truth_missing = 0;  ///< pixels in the set whose TRUTH is non-finite (excluded)
-  double mean_px = 0;        ///< mean EPE — the paper's "MSE" (eq. 11, a per-pixel mean, §3)
-  double rms_px = 0;         ///< sqrt(mean EPE²)
-  double max_px = 0;         ///< largest EPE (first pixel in row-major order on ties)
-  int max_i = -1, max_j = -1;  ///< column i and row j of max_px
-  double p50_px = 0, p95_px = 0, p99_px = 0;  ///< nearest-rank percentiles of the EPEs
-  double over05_frac = 0, over1_frac = 0, over3_frac = 0;  ///< share with EPE > 0.5 / 1 / 3 px
-  double fl_frac = 0;   ///< KITTI 2015 Fl: share with EPE > 3 px AND EPE > 5 % of |truth|
-  double aae_deg = 0;   ///< mean angle between (u,v,1) and (u_gt,v_gt,1) (Barron et al. 1994)
+  size_t truthMissing = 0;  ///< pixels in the set whose TRUTH is non-finite (excluded)
+  double meanPx = 0;        ///< mean EPE — the paper's "MSE" (eq. 11, a per-pixel mean, §3)
+  double rmsPx = 0;         ///< sqrt(mean EPE²)
+  double maxPx = 0;         ///< largest EPE (first pixel in row-major order on ties)
+  int maxI = -1, maxJ = -1;  ///< column i and row j of maxPx
+  double p50Px = 0, p95Px = 0, p99Px = 0;  ///< nearest-rank percentiles of the EPEs
+  double over05Frac = 0, over1Frac = 0, over3Frac = 0;  ///< share with EPE > 0.5 / 1 / 3 px
+  double flFrac = 0;   ///< KITTI 2015 Fl: share with EPE > 3 px AND EPE > 5 % of |truth|
+  double aaeDeg = 0;   ///< mean angle between (u,v,1) and (u_gt,v_gt,1) (Barron et al. 1994)
 };
 
 /// Pixels of the frame per mask class (DESIGN.md §5 mask values), over the whole frame.
 struct MaskCounts {
-  size_t visible = 0, occluded = 0, out_of_frame = 0, behind = 0, sky = 0;
+  size_t visible = 0, occluded = 0, outOfFrame = 0, behind = 0, sky = 0;
 };
 
 /// Metrics of one comparison in one frame: both pixel sets and the class counts.

@@ -1,9 +1,9 @@
-#include "refresh_predictor.h"
+#include <warpcheck/validate/refresh_predictor.h>
 
 #include <cmath>
 
-#include "depth_image_warp.h"
-#include "linearized_flow.h"
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/flow/linearized_flow.h>
 
 namespace warpcheck {
 

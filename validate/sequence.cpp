@@ -1,4 +1,4 @@
-#include "sequence.h"
+#include <warpcheck/validate/sequence.h>
 
 #include <fmt/format.h>
 
@@ -9,16 +9,16 @@
 #include <map>
 #include <optional>
 
-#include "camera_path.h"
-#include "commanded_motion.h"
-#include "depth_image_warp.h"
-#include "flow_io.h"
-#include "ground_truth.h"
-#include "input_error.h"
-#include "linearized_flow.h"
-#include "renderer.h"
-#include "scene.h"
-#include "splat.h"
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/flow/commanded_motion.h>
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/flow/splat.h>
 
 namespace warpcheck {
 
@@ -225,7 +225,7 @@ class SequenceRunner {
   }
 
   void keepIfWorst(const FrameRecord& rec) {
-    const double m = rec.metrics[kTotal].all.mean_px;
+    const double m = rec.metrics[kTotal].all.meanPx;
     WorstFrame& w = result_.worst;
     if (!(m > w.totalMeanPx)) return;
     w.frame = rec.frame;
@@ -293,11 +293,11 @@ class SequenceRunner {
       if (rec.refreshed) continue;
       for (int c = 0; c < kComparisonCount; ++c) {
         if (c == kCandidate && !rec.hasCandidate) continue;
-        const double m = rec.metrics[size_t(c)].all.mean_px;
+        const double m = rec.metrics[size_t(c)].all.meanPx;
         if (std::isfinite(m))
           result_.maxMeanPx[size_t(c)] = std::max(result_.maxMeanPx[size_t(c)], m);
       }
-      const double measured = rec.metrics[kTotal].all.mean_px;
+      const double measured = rec.metrics[kTotal].all.meanPx;
       result_.predictorErrorSamplePx = std::max(result_.predictorErrorSamplePx,
                                                 std::abs(rec.predictedSample.totalPx() - measured));
       result_.predictorErrorBoundPx = std::max(result_.predictorErrorBoundPx,
@@ -344,7 +344,7 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
           in, depth,
           targetFromBase(path.worldFromCamera[size_t(base)], path.worldFromCamera[size_t(k)]), gt);
       evaluate(lfParams, p, lf);
-      const double m = compareFlows(gt, lf, depth).all.mean_px;
+      const double m = compareFlows(gt, lf, depth).all.meanPx;
       if (std::isfinite(m)) worst = std::max(worst, m);
       if (worst > limit) return worst;
     }

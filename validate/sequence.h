@@ -7,11 +7,11 @@
 #include <string>
 #include <vector>
 
-#include "experiment.h"
-#include "gain.h"
-#include "metrics.h"
-#include "motion.h"
-#include "refresh_predictor.h"
+#include <warpcheck/validate/experiment.h>
+#include <warpcheck/validate/gain.h>
+#include <warpcheck/validate/metrics.h>
+#include <warpcheck/flow/motion.h>
+#include <warpcheck/validate/refresh_predictor.h>
 
 namespace warpcheck {
 

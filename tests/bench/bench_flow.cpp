@@ -28,14 +28,14 @@
 #include <string>
 #include <vector>
 
-#include "depth_image_warp.h"
-#include "ground_truth.h"
-#include "linearized_flow.h"
-#include "motion.h"
-#include "renderer.h"
-#include "scene.h"
-#include "splat.h"
-#include "vector_rows.h"
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/flow/motion.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/flow/splat.h>
+#include <warpcheck/flow/vector_rows.h>
 
 namespace warpcheck {
 namespace {

@@ -20,11 +20,11 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "frame.h"
-#include "renderer.h"
-#include "scene.h"
-#include "scene_desc.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 namespace {

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <numbers>
 
-#include "camera_path.h"
-#include "heightfield.h"
-#include "input_error.h"
-#include "scene_desc.h"
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 namespace {

@@ -19,18 +19,19 @@
 #include <string>
 #include <vector>
 
-#include "camera_path.h"
-#include "commanded_motion.h"
-#include "dataset.h"
-#include "depth_image_warp.h"
-#include "exr_io.h"
-#include "flow_io.h"
-#include "frame.h"
-#include "ground_truth.h"
-#include "input_error.h"
-#include "linearized_flow.h"
-#include "renderer.h"
-#include "scene.h"
+#include "test_files.h"
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/flow/commanded_motion.h>
+#include <warpcheck/flow/dataset.h>
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 namespace {
@@ -67,16 +68,8 @@ const char* kPathJson = R"({
   "ego_velocity": {"tz_kmh": 150, "ry_deg_s": 40, "rz_deg_s": 20}
 })";
 
-std::string readText(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void writeText(const std::string& file, const std::string& text) {
-  std::ofstream(file, std::ios::binary) << text;
-}
+using test::readText;
+using test::writeText;
 
 /// Float equality that treats NaN as equal to NaN (same bits): "bit-exact" for flow fields.
 bool sameFloat(float a, float b) {

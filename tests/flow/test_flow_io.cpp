@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "camera.h"
-#include "flow_io.h"
-#include "frame.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/input_error.h>
 
 // ---- largest single allocation, to prove headers are checked before allocating ---------------
 

@@ -10,10 +10,10 @@
 #include <numbers>
 #include <random>
 
-#include "depth_image_warp.h"
-#include "input_error.h"
-#include "linearized_flow.h"
-#include "motion.h"
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/flow/motion.h>
 
 namespace warpcheck {
 namespace {

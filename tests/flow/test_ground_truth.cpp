@@ -17,11 +17,11 @@
 #include <random>
 #include <vector>
 
-#include "depth_image_warp.h"
-#include "ground_truth.h"
-#include "input_error.h"
-#include "renderer.h"
-#include "scene.h"
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 namespace {

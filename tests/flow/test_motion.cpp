@@ -6,8 +6,8 @@
 #include <numbers>
 #include <random>
 
-#include "camera.h"
-#include "motion.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/flow/motion.h>
 
 namespace warpcheck {
 namespace {

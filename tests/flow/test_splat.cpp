@@ -7,8 +7,8 @@
 #include <limits>
 #include <vector>
 
-#include "input_error.h"
-#include "splat.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/splat.h>
 
 namespace warpcheck {
 namespace {

@@ -9,11 +9,11 @@
 #include <limits>
 #include <vector>
 
-#include "depth_image_warp.h"
-#include "input_error.h"
-#include "linearized_flow.h"
-#include "motion.h"
-#include "vector_isa.h"
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/flow/motion.h>
+#include <warpcheck/flow/vector_isa.h>
 
 namespace warpcheck {
 namespace {

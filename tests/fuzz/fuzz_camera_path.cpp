@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <cstdlib>
 
-#include "camera_path.h"
-#include "input_error.h"
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace {
 

@@ -1,5 +1,5 @@
 // libFuzzer target: parseFlo on arbitrary bytes (DESIGN.md §8). See fuzz_check.h for the checks.
-#include "flow_io.h"
+#include <warpcheck/flow/flow_io.h>
 #include "fuzz_check.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

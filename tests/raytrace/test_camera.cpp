@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "camera.h"
-#include "input_error.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
 namespace {
@@ -223,7 +223,7 @@ TEST(Camera, PoseRulesAndUnknownKeys) {
   const InputError e = cameraError(
       R"({"width": 64, "height": 48, "hfov_deg": 60, "position_m": [0, 0, 0], "yaw_deg": 3})");
   EXPECT_EQ(e.where(), "/yaw_deg");
-  EXPECT_EQ(e.what_part(), "unknown key");
+  EXPECT_EQ(e.whatPart(), "unknown key");
 }
 
 }  // namespace

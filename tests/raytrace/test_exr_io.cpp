@@ -10,10 +10,11 @@
 #include <fstream>
 #include <limits>
 
-#include "atomic_file.h"
-#include "exr_io.h"
-#include "image_io.h"
-#include "input_error.h"
+#include "test_files.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 namespace {
@@ -24,23 +25,13 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 /// Half precision has an 11-bit significand: round to nearest is within 2^-11 relative.
 constexpr double kHalfRelTol = 1.0 / 2048.0;
 
-class ExrIoTest : public ::testing::Test {
+class ExrIoTest : public test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("warpcheck_test_exr_io_" +
-            std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  ExrIoTest() : ScratchDirTest("test_exr_io") {}
   /// Files in the directory, so tests can check that no temporary file is left behind.
   size_t fileCount() const {
     return size_t(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
   }
-  fs::path dir_;
 };
 
 /// A frame with distinct, non-trivial values in every buffer, including sky pixels.

@@ -14,13 +14,13 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "camera.h"
-#include "forest.h"
-#include "frame.h"
-#include "heightfield.h"
-#include "renderer.h"
-#include "scene.h"
-#include "scene_desc.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/forest.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 namespace {

@@ -10,12 +10,12 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "forest.h"
-#include "heightfield.h"
-#include "input_error.h"
-#include "renderer.h"
-#include "scene.h"
-#include "scene_desc.h"
+#include <warpcheck/raytrace/forest.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
 namespace {

@@ -8,8 +8,8 @@
 #include <fstream>
 #include <limits>
 
-#include "input_error.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
 namespace {
@@ -41,7 +41,7 @@ TEST(StrictJson, UnknownKeyIsReportedWithItsPath) {
   const InputError e = expectInputError([&] { o.finish(); });
   EXPECT_EQ(e.file(), kFile);
   EXPECT_EQ(e.where(), "/widht");
-  EXPECT_EQ(e.what_part(), "unknown key");
+  EXPECT_EQ(e.whatPart(), "unknown key");
 }
 
 TEST(StrictJson, NestedObjectPaths) {
@@ -66,7 +66,7 @@ TEST(StrictJson, MissingRequiredKey) {
   JsonObject o(j, kFile, "/terrain");
   const InputError e = expectInputError([&] { o.number("cell_m"); });
   EXPECT_EQ(e.where(), "/terrain/cell_m");
-  EXPECT_EQ(e.what_part(), "missing required key");
+  EXPECT_EQ(e.whatPart(), "missing required key");
   // Optional forms fall back instead.
   EXPECT_EQ(o.number("cell_m", 4.0, Range::positive()), 4.0);
   EXPECT_FALSE(o.optionalNumber("cell_m").has_value());
@@ -81,7 +81,7 @@ TEST(StrictJson, NotAnObject) {
   const json j = json::parse("[1, 2]");
   const InputError e = expectInputError([&] { JsonObject o(j, kFile); });
   EXPECT_EQ(e.where(), "/");
-  EXPECT_TRUE(contains(e.what_part(), "expected an object")) << e.what_part();
+  EXPECT_TRUE(contains(e.whatPart(), "expected an object")) << e.whatPart();
   const json nested = json::parse(R"({"forest": 3})");
   JsonObject o(nested, kFile);
   EXPECT_EQ(expectInputError([&] { o.object("forest"); }).where(), "/forest");
@@ -92,19 +92,19 @@ TEST(StrictJson, WrongTypesAreRejected) {
       R"({"num": "12", "int": 2.5, "boolean": "true", "str": 5, "seed": 1.5, "arr": 3,
           "choice": 1})");
   JsonObject o(j, kFile);
-  EXPECT_TRUE(contains(expectInputError([&] { o.number("num"); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.number("num"); }).whatPart(),
                        "expected a number, got \"12\""));
-  EXPECT_TRUE(contains(expectInputError([&] { o.integer("int", 0, 10); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.integer("int", 0, 10); }).whatPart(),
                        "expected an integer, got 2.5"));
-  EXPECT_TRUE(contains(expectInputError([&] { o.boolean("boolean", false); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.boolean("boolean", false); }).whatPart(),
                        "expected true or false"));
   EXPECT_TRUE(
-      contains(expectInputError([&] { o.string("str"); }).what_part(), "expected a string, got 5"));
-  EXPECT_TRUE(contains(expectInputError([&] { o.seed("seed", 0); }).what_part(),
+      contains(expectInputError([&] { o.string("str"); }).whatPart(), "expected a string, got 5"));
+  EXPECT_TRUE(contains(expectInputError([&] { o.seed("seed", 0); }).whatPart(),
                        "non-negative integer seed"));
-  EXPECT_TRUE(contains(expectInputError([&] { o.numbers("arr", 2); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.numbers("arr", 2); }).whatPart(),
                        "expected an array of 2 numbers"));
-  EXPECT_TRUE(contains(expectInputError([&] { o.choice("choice", {"a"}); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.choice("choice", {"a"}); }).whatPart(),
                        "expected a string"));
 }
 
@@ -115,8 +115,8 @@ TEST(StrictJson, NonFiniteNumbersAreRejected) {
   j["inf"] = std::numeric_limits<double>::infinity();
   j["nan"] = std::numeric_limits<double>::quiet_NaN();
   JsonObject o(j, kFile);
-  EXPECT_TRUE(contains(expectInputError([&] { o.number("inf"); }).what_part(), "not finite"));
-  EXPECT_TRUE(contains(expectInputError([&] { o.number("nan"); }).what_part(), "not finite"));
+  EXPECT_TRUE(contains(expectInputError([&] { o.number("inf"); }).whatPart(), "not finite"));
+  EXPECT_TRUE(contains(expectInputError([&] { o.number("nan"); }).whatPart(), "not finite"));
 }
 
 class StrictJsonFile : public ::testing::Test {
@@ -143,7 +143,7 @@ TEST_F(StrictJsonFile, SyntaxErrorNamesTheByte) {
   const InputError e = expectInputError([&] { loadJsonFile(path); });
   EXPECT_EQ(e.file(), path);
   EXPECT_TRUE(contains(e.where(), "byte")) << e.where();
-  EXPECT_EQ(expectInputError([&] { loadJsonFile(path + ".missing"); }).what_part(),
+  EXPECT_EQ(expectInputError([&] { loadJsonFile(path + ".missing"); }).whatPart(),
             "cannot open file");
 }
 
@@ -152,9 +152,9 @@ TEST(StrictJson, RangesOpenAndClosed) {
   JsonObject o(j, kFile);
   const Range fov = Range::open(0.0, 180.0);
   EXPECT_EQ(fov.describe(), "(0, 180)");
-  EXPECT_TRUE(contains(expectInputError([&] { o.number("zero", fov); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.number("zero", fov); }).whatPart(),
                        "0 is outside (0, 180)"));
-  EXPECT_TRUE(contains(expectInputError([&] { o.number("one_eighty", fov); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.number("one_eighty", fov); }).whatPart(),
                        "180 is outside (0, 180)"));
   EXPECT_EQ(o.number("mid", fov), 90.0);
   const Range closed = Range::closed(0.0, 180.0);
@@ -177,7 +177,7 @@ TEST(StrictJson, IntegersAndTheirBounds) {
       R"({"ok": 16384, "big": 16385, "neg": -1, "huge": 18446744073709551615, "float1": 1.0})");
   JsonObject o(j, kFile);
   EXPECT_EQ(o.integer("ok", 1, 16384), 16384);
-  EXPECT_TRUE(contains(expectInputError([&] { o.integer("big", 1, 16384); }).what_part(),
+  EXPECT_TRUE(contains(expectInputError([&] { o.integer("big", 1, 16384); }).whatPart(),
                        "16385 is outside [1, 16384]"));
   EXPECT_THROW(o.integer("neg", 0, 10), InputError);
   EXPECT_THROW(o.integer("huge", 0, INT64_MAX), InputError);  // above int64 range
@@ -200,8 +200,8 @@ TEST(StrictJson, ChoicesListTheAllowedValues) {
   EXPECT_EQ(o.choice("type", {"procedural", "heightmap"}), "procedural");
   const InputError e = expectInputError([&] { o.choice("bad", {"procedural", "heightmap"}); });
   EXPECT_EQ(e.where(), "/bad");
-  EXPECT_TRUE(contains(e.what_part(), "\"fractal\" is not one of: procedural, heightmap"))
-      << e.what_part();
+  EXPECT_TRUE(contains(e.whatPart(), "\"fractal\" is not one of: procedural, heightmap"))
+      << e.whatPart();
 }
 
 TEST(StrictJson, NumericArrays) {
@@ -216,7 +216,7 @@ TEST(StrictJson, NumericArrays) {
   EXPECT_EQ(expectInputError([&] { o.numbers("mixed", 2); }).where(), "/mixed/1");
   const InputError e = expectInputError([&] { o.numbers("neg", 2, Range::positive()); });
   EXPECT_EQ(e.where(), "/neg/1");
-  EXPECT_TRUE(contains(e.what_part(), "-2 is outside (0, inf]")) << e.what_part();
+  EXPECT_TRUE(contains(e.whatPart(), "-2 is outside (0, inf]")) << e.whatPart();
 }
 
 TEST(StrictJson, MessageJoinsFileWhereWhat) {

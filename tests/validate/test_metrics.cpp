@@ -1,6 +1,6 @@
 // Per-frame metrics (DESIGN.md §4): hand-computed small fields, the published Fl and AAE
 // definitions, set selection by mask and depth, missing values, thread-count determinism, PSNR.
-#include "metrics.h"
+#include <warpcheck/validate/metrics.h>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -13,7 +13,7 @@
 #include <numbers>
 #include <vector>
 
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 namespace {
@@ -71,41 +71,41 @@ TEST(Metrics, HandComputedAllSet) {
   const FlowStats& s = m.all;  // EPEs {5, 0, 1, 0.5}
   EXPECT_EQ(s.count, 4u);
   EXPECT_EQ(s.missing, 0u);
-  EXPECT_NEAR(s.mean_px, 6.5 / 4, kTol);
-  EXPECT_NEAR(s.rms_px, std::sqrt((25 + 0 + 1 + 0.25) / 4), kTol);
-  EXPECT_EQ(s.max_px, 5.0);
-  EXPECT_EQ(s.max_i, 0);
-  EXPECT_EQ(s.max_j, 0);
+  EXPECT_NEAR(s.meanPx, 6.5 / 4, kTol);
+  EXPECT_NEAR(s.rmsPx, std::sqrt((25 + 0 + 1 + 0.25) / 4), kTol);
+  EXPECT_EQ(s.maxPx, 5.0);
+  EXPECT_EQ(s.maxI, 0);
+  EXPECT_EQ(s.maxJ, 0);
   // Sorted {0, 0.5, 1, 5}; nearest rank ⌈P·4/100⌉: p50 → rank 2, p95/p99 → rank 4.
-  EXPECT_EQ(s.p50_px, 0.5);
-  EXPECT_EQ(s.p95_px, 5.0);
-  EXPECT_EQ(s.p99_px, 5.0);
-  EXPECT_EQ(s.over05_frac, 0.5);  // 5 and 1; 0.5 itself is not over
-  EXPECT_EQ(s.over1_frac, 0.25);  // 1 itself is not over
-  EXPECT_EQ(s.over3_frac, 0.25);
-  EXPECT_EQ(s.fl_frac, 0.25);
+  EXPECT_EQ(s.p50Px, 0.5);
+  EXPECT_EQ(s.p95Px, 5.0);
+  EXPECT_EQ(s.p99Px, 5.0);
+  EXPECT_EQ(s.over05Frac, 0.5);  // 5 and 1; 0.5 itself is not over
+  EXPECT_EQ(s.over1Frac, 0.25);  // 1 itself is not over
+  EXPECT_EQ(s.over3Frac, 0.25);
+  EXPECT_EQ(s.flFrac, 0.25);
   // Angles of (u,v,1) vs (u_gt,v_gt,1): cos = (u·u_gt + v·v_gt + 1) / (|.|·|.|).
   const double a0 = deg(std::acos(1.0 / std::sqrt(26.0)));          // (3,4) vs (0,0)
   const double a2 = deg(std::acos(5.0 / std::sqrt(6.0 * 5.0)));     // (2,1) vs (2,0)
   const double a3 = deg(std::acos(6.0 / std::sqrt(7.25 * 5.0)));    // (0,-2.5) vs (0,-2)
-  EXPECT_NEAR(s.aae_deg, (a0 + 0 + a2 + a3) / 4, kTol);
+  EXPECT_NEAR(s.aaeDeg, (a0 + 0 + a2 + a3) / 4, kTol);
 }
 
 TEST(Metrics, HandComputedNocSetAndCounts) {
   const FrameMetrics m = handCase().run();
   const FlowStats& s = m.noc;  // Visible only: EPEs {5, 0}
   EXPECT_EQ(s.count, 2u);
-  EXPECT_NEAR(s.mean_px, 2.5, kTol);
-  EXPECT_NEAR(s.rms_px, std::sqrt(12.5), kTol);
-  EXPECT_EQ(s.max_px, 5.0);
-  EXPECT_EQ(s.p50_px, 0.0);  // rank ⌈0.5·2⌉ = 1
-  EXPECT_EQ(s.p95_px, 5.0);  // rank ⌈1.9⌉ = 2
-  EXPECT_EQ(s.over05_frac, 0.5);
-  EXPECT_EQ(s.fl_frac, 0.5);
-  EXPECT_NEAR(s.aae_deg, deg(std::acos(1.0 / std::sqrt(26.0))) / 2, kTol);
+  EXPECT_NEAR(s.meanPx, 2.5, kTol);
+  EXPECT_NEAR(s.rmsPx, std::sqrt(12.5), kTol);
+  EXPECT_EQ(s.maxPx, 5.0);
+  EXPECT_EQ(s.p50Px, 0.0);  // rank ⌈0.5·2⌉ = 1
+  EXPECT_EQ(s.p95Px, 5.0);  // rank ⌈1.9⌉ = 2
+  EXPECT_EQ(s.over05Frac, 0.5);
+  EXPECT_EQ(s.flFrac, 0.5);
+  EXPECT_NEAR(s.aaeDeg, deg(std::acos(1.0 / std::sqrt(26.0))) / 2, kTol);
   EXPECT_EQ(m.counts.visible, 2u);
   EXPECT_EQ(m.counts.occluded, 1u);
-  EXPECT_EQ(m.counts.out_of_frame, 1u);
+  EXPECT_EQ(m.counts.outOfFrame, 1u);
   EXPECT_EQ(m.counts.behind, 1u);
   EXPECT_EQ(m.counts.sky, 1u);
 }
@@ -118,21 +118,21 @@ TEST(Metrics, KittiFlNeedsBothAbsoluteAndRelative) {
   c.set(2, 0, 0, 2, 0, PixelClass::Visible);      // EPE 2 < 3: inlier though 100 % relative
   c.set(3, 0, 30, 0, 33.5f, PixelClass::Visible); // EPE 3.5 > 3 and > 1.5: outlier
   const FrameMetrics m = c.run();
-  EXPECT_EQ(m.all.fl_frac, 0.5);
-  EXPECT_EQ(m.all.over3_frac, 0.75);
+  EXPECT_EQ(m.all.flFrac, 0.5);
+  EXPECT_EQ(m.all.over3Frac, 0.75);
 }
 
 TEST(Metrics, AngularErrorKnownAngles) {
   Case c(1, 1);
   c.set(0, 0, 0, 1, 0, PixelClass::Visible);  // (1,0,1) vs (0,0,1): 45°
-  EXPECT_NEAR(c.run().all.aae_deg, 45.0, kTol);
+  EXPECT_NEAR(c.run().all.aaeDeg, 45.0, kTol);
   c.set(0, 0, 0, 0, -1, PixelClass::Visible);  // direction does not matter
-  EXPECT_NEAR(c.run().all.aae_deg, 45.0, kTol);
+  EXPECT_NEAR(c.run().all.aaeDeg, 45.0, kTol);
   c.set(0, 1, 0, -1, 0, PixelClass::Visible);  // (-1,0,1)·(1,0,1) = 0: 90°
-  EXPECT_NEAR(c.run().all.aae_deg, 90.0, kTol);
+  EXPECT_NEAR(c.run().all.aaeDeg, 90.0, kTol);
   // Identical large vectors: the cosine may round above 1; the clamp keeps acos finite.
   c.set(0, 1234.567f, -987.25f, 1234.567f, -987.25f, PixelClass::Visible);
-  const double same = c.run().all.aae_deg;
+  const double same = c.run().all.aaeDeg;
   EXPECT_TRUE(std::isfinite(same));
   EXPECT_NEAR(same, 0.0, 1e-5);  // acos near 1 resolves ~1e-8 rad
 }
@@ -146,10 +146,10 @@ TEST(Metrics, DepthAndMaskSelectSets) {
   c.set(3, 0, 0, 8, 0, PixelClass::Sky);  // sky with a (bogus) finite depth: still excluded
   const FrameMetrics m = c.run();
   EXPECT_EQ(m.all.count, 2u);  // pixels 0 and 2
-  EXPECT_NEAR(m.all.mean_px, 2.5, kTol);
-  EXPECT_EQ(m.all.max_i, 2);
+  EXPECT_NEAR(m.all.meanPx, 2.5, kTol);
+  EXPECT_EQ(m.all.maxI, 2);
   EXPECT_EQ(m.noc.count, 1u);  // pixel 0
-  EXPECT_EQ(m.noc.mean_px, 1.0);
+  EXPECT_EQ(m.noc.meanPx, 1.0);
   EXPECT_EQ(m.counts.visible, 2u);  // counts cover the whole frame, whatever the depth
   EXPECT_EQ(m.counts.sky, 1u);
 }
@@ -163,15 +163,15 @@ TEST(Metrics, NonFiniteEstimateIsMissingNotAnError) {
   EXPECT_EQ(m.all.count, 1u);
   EXPECT_EQ(m.all.missing, 2u);
   EXPECT_EQ(m.noc.missing, 1u);
-  EXPECT_EQ(m.all.mean_px, 1.0);
-  EXPECT_EQ(m.all.truth_missing, 0u);
+  EXPECT_EQ(m.all.meanPx, 1.0);
+  EXPECT_EQ(m.all.truthMissing, 0u);
   c.truth.u[0] = kNaNf;  // a non-finite truth is counted apart
   const FrameMetrics t = c.run();
-  EXPECT_EQ(t.all.truth_missing, 1u);
+  EXPECT_EQ(t.all.truthMissing, 1u);
   EXPECT_EQ(t.all.count, 0u);
-  EXPECT_TRUE(std::isnan(t.all.mean_px));
-  EXPECT_TRUE(std::isnan(t.all.p50_px));
-  EXPECT_EQ(t.all.max_i, -1);
+  EXPECT_TRUE(std::isnan(t.all.meanPx));
+  EXPECT_TRUE(std::isnan(t.all.p50Px));
+  EXPECT_EQ(t.all.maxI, -1);
 }
 
 TEST(Metrics, NearestRankPercentiles) {
@@ -180,18 +180,18 @@ TEST(Metrics, NearestRankPercentiles) {
   const int order[] = {7, 3, 10, 1, 9, 2, 6, 4, 8, 5};
   for (size_t k = 0; k < 10; ++k) c.set(k, 0, 0, float(order[k]), 0, PixelClass::Visible);
   FrameMetrics m = c.run();
-  EXPECT_EQ(m.all.p50_px, 5.0);
-  EXPECT_EQ(m.all.p95_px, 10.0);
-  EXPECT_EQ(m.all.p99_px, 10.0);
-  EXPECT_EQ(m.all.max_i, 2);
+  EXPECT_EQ(m.all.p50Px, 5.0);
+  EXPECT_EQ(m.all.p95Px, 10.0);
+  EXPECT_EQ(m.all.p99Px, 10.0);
+  EXPECT_EQ(m.all.maxI, 2);
   // 1..200: p50 → rank 100, p95 → 190, p99 → 198.
   Case d(20, 10);
   for (size_t k = 0; k < 200; ++k)
     d.set(k, 0, 0, 0, float((k * 37) % 200 + 1), PixelClass::Visible);
   m = d.run();
-  EXPECT_EQ(m.all.p50_px, 100.0);
-  EXPECT_EQ(m.all.p95_px, 190.0);
-  EXPECT_EQ(m.all.p99_px, 198.0);
+  EXPECT_EQ(m.all.p50Px, 100.0);
+  EXPECT_EQ(m.all.p95Px, 190.0);
+  EXPECT_EQ(m.all.p99Px, 198.0);
 }
 
 TEST(Metrics, MaxTieKeepsFirstPixelInRowMajorOrder) {
@@ -200,8 +200,8 @@ TEST(Metrics, MaxTieKeepsFirstPixelInRowMajorOrder) {
   c.set(5, 0, 0, 2, 0, PixelClass::Visible);  // (2, 1)
   c.set(7, 0, 0, 0, 2, PixelClass::Visible);  // (1, 2), same EPE, later
   const FrameMetrics m = c.run();
-  EXPECT_EQ(m.all.max_i, 2);
-  EXPECT_EQ(m.all.max_j, 1);
+  EXPECT_EQ(m.all.maxI, 2);
+  EXPECT_EQ(m.all.maxJ, 1);
 }
 
 TEST(Metrics, BadInputsThrowInputError) {
@@ -242,10 +242,10 @@ std::vector<double> flatten(const FrameMetrics& m) {
   std::vector<double> out;
   for (auto& [name, value] : frameColumns("x", m)) out.push_back(value);
   for (const FlowStats* s : {&m.all, &m.noc})
-    for (double v : {double(s->count), double(s->missing), double(s->truth_missing),
-                     double(s->max_i), double(s->max_j)})
+    for (double v : {double(s->count), double(s->missing), double(s->truthMissing),
+                     double(s->maxI), double(s->maxJ)})
       out.push_back(v);
-  for (size_t v : {m.counts.visible, m.counts.occluded, m.counts.out_of_frame, m.counts.behind,
+  for (size_t v : {m.counts.visible, m.counts.occluded, m.counts.outOfFrame, m.counts.behind,
                    m.counts.sky})
     out.push_back(double(v));
   return out;
@@ -292,12 +292,12 @@ TEST(Metrics, MatchesSerialReferenceOnRandomField) {
   const size_t n = errors.size();
   EXPECT_EQ(m.noc.count, n);
   EXPECT_EQ(m.noc.missing, missing);
-  EXPECT_NEAR(m.noc.mean_px, sum / double(n), kTol);
-  EXPECT_NEAR(m.noc.max_px, errors.back(), kTol);
+  EXPECT_NEAR(m.noc.meanPx, sum / double(n), kTol);
+  EXPECT_NEAR(m.noc.maxPx, errors.back(), kTol);
   // hypot and sqrt(du²+dv²) may differ in the last bit; the rank chosen must not.
-  EXPECT_NEAR(m.noc.p50_px, errors[(50 * n + 99) / 100 - 1], kTol);
-  EXPECT_NEAR(m.noc.p95_px, errors[(95 * n + 99) / 100 - 1], kTol);
-  EXPECT_NEAR(m.noc.p99_px, errors[(99 * n + 99) / 100 - 1], kTol);
+  EXPECT_NEAR(m.noc.p50Px, errors[(50 * n + 99) / 100 - 1], kTol);
+  EXPECT_NEAR(m.noc.p95Px, errors[(95 * n + 99) / 100 - 1], kTol);
+  EXPECT_NEAR(m.noc.p99Px, errors[(99 * n + 99) / 100 - 1], kTol);
 }
 
 TEST(Metrics, ColumnNamesFollowTheCsvContract) {
@@ -309,12 +309,12 @@ TEST(Metrics, ColumnNamesFollowTheCsvContract) {
                             "over3_frac",  "fl_frac",    "aae_deg"};
   ASSERT_EQ(stats.size(), std::size(expected));
   for (size_t k = 0; k < stats.size(); ++k) EXPECT_EQ(stats[k].first, expected[k]);
-  EXPECT_EQ(stats[0].second, m.all.mean_px);
+  EXPECT_EQ(stats[0].second, m.all.meanPx);
   const auto cols = frameColumns("small_rotation", m);
   ASSERT_EQ(cols.size(), 22u);
   EXPECT_EQ(cols[0].first, "small_rotation_all_mean_px");
   EXPECT_EQ(cols[21].first, "small_rotation_noc_aae_deg");
-  EXPECT_EQ(cols[11].second, m.noc.mean_px);
+  EXPECT_EQ(cols[11].second, m.noc.meanPx);
 }
 
 TEST(Metrics, PsnrOfKnownDifference) {

@@ -1,4 +1,4 @@
-// The report generator (issue 5): builds a results directory by hand (results.json with known
+// The report generator: builds a results directory by hand (results.json with known
 // per-frame errors, frames.csv, table3.csv, a worst-frame EXR with known flows), writes the
 // report and checks it against that data: the HTML and SVGs are well-formed XML and every file
 // they reference exists, the plots carry exactly the refreshes and points of results.json, the
@@ -22,14 +22,15 @@
 #include <string>
 #include <vector>
 
-#include "exr_io.h"
-#include "flow_field.h"
-#include "image_io.h"
-#include "input_error.h"
-#include "report.h"
-#include "report_images.h"
-#include "report_results.h"
-#include "report_svg.h"
+#include "test_files.h"
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/flow/flow_field.h>
+#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/report.h>
+#include <warpcheck/validate/report/report_images.h>
+#include <warpcheck/validate/report/report_results.h>
+#include <warpcheck/validate/report/report_svg.h>
 
 namespace warpcheck {
 namespace {
@@ -206,12 +207,7 @@ std::string unescape(std::string s) {
   return s;
 }
 
-std::string readText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::readText;
 
 // ---- the fixture ------------------------------------------------------------------------
 
@@ -369,14 +365,11 @@ void writeWorstFrame(const std::string& path, const WorstFrameData& d, int frame
   writeExrChannels(path, kW, kH, attrs, ch);
 }
 
-class ReportTest : public ::testing::Test {
+class ReportTest : public test::ScratchDirTest {
  protected:
+  ReportTest() : ScratchDirTest("report") {}
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("warpcheck_report_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    ScratchDirTest::SetUp();
     seqs_ = {{"Tz", false, 25, {0, 12, 24}, true, true, 11},
              // A name with markup characters: escaped in HTML, sanitised in file names.
              {"Full & <fly>", true, 20, {0, 9, 17}, true, true, 16},
@@ -407,12 +400,11 @@ class ReportTest : public ::testing::Test {
   }
   // Kept on failure, or with WARPCHECK_KEEP_TEST_OUTPUT set, to look at the report.
   void TearDown() override {
-    if (!HasFailure() && !std::getenv("WARPCHECK_KEEP_TEST_OUTPUT")) fs::remove_all(dir_);
+    if (!std::getenv("WARPCHECK_KEEP_TEST_OUTPUT")) ScratchDirTest::TearDown();
   }
   void writeResults() { std::ofstream(dir_ / "results.json") << results_.dump(1); }
   std::string report(const std::string& rel) const { return (dir_ / "report" / rel).string(); }
 
-  fs::path dir_;
   std::vector<SeqSpec> seqs_;
   json results_;
   WorstFrameData wf_;

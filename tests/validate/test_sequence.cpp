@@ -9,16 +9,16 @@
 #include <filesystem>
 #include <fstream>
 
-#include "camera_path.h"
-#include "depth_image_warp.h"
-#include "experiment.h"
-#include "flow_io.h"
-#include "input_error.h"
-#include "linearized_flow.h"
-#include "progress.h"
-#include "renderer.h"
-#include "scene.h"
-#include "sequence.h"
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/validate/experiment.h>
+#include <warpcheck/validate/experiment_runner.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/validate/sequence.h>
 
 namespace warpcheck {
 namespace {
@@ -97,7 +97,7 @@ TEST_F(SequenceTest, IntervalOneRendersEveryFrameAndHasNoLinearizationError) {
   ASSERT_EQ(r.bases.size(), 12u);
   for (const FrameRecord& f : r.frames) {
     EXPECT_TRUE(f.refreshed);
-    EXPECT_EQ(f.metrics[kLinearization].all.mean_px, 0.0);
+    EXPECT_EQ(f.metrics[kLinearization].all.meanPx, 0.0);
   }
   EXPECT_EQ(r.maxMeanPx[kLinearization], 0.0);
   EXPECT_DOUBLE_EQ(r.refreshAvg, 1.0);
@@ -140,7 +140,7 @@ TEST_F(SequenceTest, ErrorGrowsWithinAnIntervalAndIsParabolicForTz) {
   // Linearized at half the interval: the error is smallest near the middle (paper §4.1's
   // "parabolic errors") and largest at the ends.
   const SequenceResult r = runSequence(*scene_, path("tz", 160, 21), openLoop(20), quick());
-  const auto lin = [&](int k) { return r.frames[size_t(k)].metrics[kLinearization].all.mean_px; };
+  const auto lin = [&](int k) { return r.frames[size_t(k)].metrics[kLinearization].all.meanPx; };
   EXPECT_LT(lin(10), lin(1));
   EXPECT_LT(lin(10), lin(19));
   EXPECT_GT(lin(19), lin(15));
@@ -157,7 +157,7 @@ TEST_F(SequenceTest, ClosedLoopFullFlybyStaysUnderThresholdWithinPredictorError)
   EXPECT_GE(r.bases.size(), 4u);
   for (const FrameRecord& f : r.frames) {
     if (f.refreshed) continue;
-    const double measured = f.metrics[kTotal].all.mean_px;
+    const double measured = f.metrics[kTotal].all.meanPx;
     EXPECT_LE(measured, spec.refresh.thresholdPx + kPredictorErrorPx) << "frame " << f.frame;
     EXPECT_NEAR(f.predictedSample.totalPx(), measured, kPredictorErrorPx) << "frame " << f.frame;
     // The refresh decision used the prediction: no warped frame was predicted over threshold.
@@ -181,7 +181,7 @@ TEST_F(SequenceTest, PredictorsTrackTheMeasuredLinearizationError) {
     if (std::isinf(base.depth[n])) gt.mask[n] = uint8_t(PixelClass::Sky);
   }
   MetricsScratch scratch;
-  const double measured = compareFlows(di, lf, base.depth, gt.mask, scratch).all.mean_px;
+  const double measured = compareFlows(di, lf, base.depth, gt.mask, scratch).all.meanPx;
   ASSERT_GT(measured, 0.02);
   EXPECT_NEAR(predictor.sample(pk).linearizationPx, measured, 0.1 * measured);
   // The second-order bound bounds the mean of the second-order term; at this distance from p0
@@ -212,13 +212,13 @@ TEST_F(SequenceTest, CandidateFlowFilesAreJudgedAgainstTheGroundTruth) {
     EXPECT_EQ(f.hasCandidate, f.frame == 3 || f.frame == 5) << f.frame;
     if (!f.hasCandidate) continue;
     ++judged;
-    EXPECT_GT(f.metrics[kCandidate].all.mean_px, 0.0);
-    EXPECT_EQ(f.metrics[kCandidate].all.mean_px, f.metrics[kSmallRotation].all.mean_px);
-    EXPECT_EQ(f.metrics[kCandidate].noc.p95_px, f.metrics[kSmallRotation].noc.p95_px);
+    EXPECT_GT(f.metrics[kCandidate].all.meanPx, 0.0);
+    EXPECT_EQ(f.metrics[kCandidate].all.meanPx, f.metrics[kSmallRotation].all.meanPx);
+    EXPECT_EQ(f.metrics[kCandidate].noc.p95Px, f.metrics[kSmallRotation].noc.p95Px);
   }
   EXPECT_EQ(judged, 2);
-  EXPECT_EQ(r.maxMeanPx[kCandidate], std::max(r.frames[3].metrics[kCandidate].all.mean_px,
-                                              r.frames[5].metrics[kCandidate].all.mean_px));
+  EXPECT_EQ(r.maxMeanPx[kCandidate], std::max(r.frames[3].metrics[kCandidate].all.meanPx,
+                                              r.frames[5].metrics[kCandidate].all.meanPx));
   const SequenceResult none = runSequence(*scene_, p, openLoop(10), quick());
   EXPECT_TRUE(std::isnan(none.maxMeanPx[kCandidate]));
 }
@@ -337,18 +337,25 @@ TEST(Experiment, ParsesFromJsonValueRelativeToItsFile) {
   EXPECT_EQ(c.sequences[0].pathFile, WARPCHECK_SOURCE_DIR "/scenes/paths/tz.json");
 }
 
-}  // namespace
-}  // namespace warpcheck
-
-namespace warpcheck {
-namespace {
-
-TEST(ProgressLine, TextShowsItemsRateAndEta) {
-  ProgressLine line("paper [Tz]", 100, false);
-  EXPECT_EQ(line.text(25, 5.0), "paper [Tz] 25/100 (5.0/s, ETA 0:15)");
-  EXPECT_EQ(line.text(0, 0.0), "paper [Tz] 0/100 (0.0/s, ETA --)");
-  ProgressLine open("dataset", 0, false);
-  EXPECT_EQ(open.text(7, 2.0), "dataset 7 (3.5/s)");
+TEST(ExperimentRunner, ReportsProgressThroughItsCallbackAndDrawsNothing) {
+  ExperimentConfig config =
+      loadExperiment(WARPCHECK_SOURCE_DIR "/tests/cases/paper-small/experiment.json");
+  config.frameLimit = 2;
+  config.sequences.resize(2);  // Tx, Ty
+  struct Call {
+    std::string label;
+    long long done, total;
+  };
+  std::vector<Call> calls;
+  runExperiment(config, "test", [&](const std::string& label, long long done, long long total) {
+    calls.push_back({label, done, total});
+  });
+  ASSERT_FALSE(calls.empty());
+  for (size_t i = 1; i < calls.size(); ++i) EXPECT_GE(calls[i].done, calls[i - 1].done);
+  for (const Call& c : calls) EXPECT_EQ(c.total, 4);
+  EXPECT_EQ(calls.front().label, "paper-small [Tx]");
+  EXPECT_EQ(calls.back().label, "paper-small [Ty]");
+  EXPECT_EQ(calls.back().done, 4);
 }
 
 }  // namespace

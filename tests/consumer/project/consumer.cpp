@@ -7,12 +7,12 @@
 #include <cstdio>
 #include <exception>
 
-#include "camera.h"
-#include "exr_io.h"
-#include "heightfield.h"
-#include "input_error.h"
-#include "renderer.h"
-#include "scene.h"
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
 
 int main(int argc, char** argv) {
   if (argc != 3) {

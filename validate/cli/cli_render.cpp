@@ -5,12 +5,12 @@
 #include <memory>
 #include <string>
 
-#include "camera.h"
+#include <warpcheck/raytrace/camera.h>
 #include "cli_common.h"
-#include "exr_io.h"
-#include "image_io.h"
-#include "renderer.h"
-#include "scene.h"
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 

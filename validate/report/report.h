@@ -1,5 +1,5 @@
 #pragma once
-/// The report a person reads (issue 5): turns a results directory (results.json, frames.csv,
+/// The report a person reads: turns a results directory (results.json, frames.csv,
 /// table3.csv and sequences/<name>/worst_frame.exr, DESIGN.md §5) into DIR/report/:
 ///
 ///   index.html      self-contained (inline SVG and CSS, PNGs beside it, no script, no network),

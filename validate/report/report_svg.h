@@ -1,5 +1,5 @@
 #pragma once
-/// A small SVG writer for the report's plots (issue 5): line plots with refresh markers and
+/// A small SVG writer for the report's plots: line plots with refresh markers and
 /// threshold lines, grouped bar charts and colour bars. No plotting library in Debian's C++
 /// package set fits (they need a GUI toolkit, a Python runtime or write raster images only), so
 /// the few chart types a report needs are written here directly as SVG 1.1 text.

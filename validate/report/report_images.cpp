@@ -1,4 +1,4 @@
-#include "report_images.h"
+#include <warpcheck/validate/report/report_images.h>
 
 #include <fmt/format.h>
 
@@ -7,10 +7,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "exr_io.h"
-#include "flow_field.h"
-#include "image_io.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/flow/flow_field.h>
+#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck::report {
 

@@ -1,10 +1,10 @@
 #pragma once
-/// Helpers shared by the `warpcheck` subcommands (validate/cli_<name>.{h,cpp}, DESIGN.md §6).
+/// Helpers shared by the `warpcheck` subcommands (validate/cli/cli_<name>.{h,cpp}, DESIGN.md §6).
 ///
-/// Adding a subcommand: write validate/cli_<name>.{h,cpp} exposing
+/// Adding a subcommand: write validate/cli/cli_<name>.{h,cpp} exposing
 /// `void add<Name>Command(CLI::App& app)` that creates the subcommand, binds its options into a
 /// shared options struct and sets a callback calling the libraries; then add one line to
-/// validate/main.cpp. Callbacks throw InputError / RuntimeFailure; main.cpp maps them to exit
+/// validate/cli/main.cpp. Callbacks throw InputError / RuntimeFailure; main.cpp maps them to exit
 /// codes 2 / 3 and prints `warpcheck: error: <file>: <where>: <what>`.
 #include <string>
 #include <string_view>

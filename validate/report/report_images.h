@@ -1,5 +1,5 @@
 #pragma once
-/// The report's raster images (issue 5): the per-pixel error heatmap of a sequence's worst
+/// The report's raster images: the per-pixel error heatmap of a sequence's worst
 /// frame, Middlebury colour-wheel flow images and their legend, the base / splatted / ray-traced
 /// images and the hole mask. Read from DIR/sequences/<name>/worst_frame.exr, written as 8-bit
 /// PNGs through OpenImageIO (image_io.h), atomically (DESIGN.md §8).

@@ -7,12 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "camera_path.h"
+#include <warpcheck/flow/camera_path.h>
 #include "cli_common.h"
-#include "dataset.h"
-#include "input_error.h"
+#include <warpcheck/flow/dataset.h>
+#include <warpcheck/raytrace/input_error.h>
 #include "progress.h"
-#include "scene.h"
+#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 

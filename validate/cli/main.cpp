@@ -1,7 +1,6 @@
 // The `warpcheck` executable (DESIGN.md §6): parses arguments, calls the libraries, and maps
-// errors to exit codes: 0 ok, 1 validation above a --fail-above bound, 2 bad input or usage,
-// 3 runtime failure. Each subcommand lives in validate/cli_<name>.{h,cpp} (see cli_common.h);
-// adding one is one line below.
+// errors to exit codes: 0 ok, 2 bad input or usage, 3 runtime failure. Each subcommand lives in
+// validate/cli/cli_<name>.{h,cpp} (see cli_common.h); adding one is one line below.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 
@@ -14,7 +13,7 @@
 #include "cli_render.h"
 #include "cli_report.h"
 #include "cli_run.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/input_error.h>
 
 namespace {
 

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "cli_common.h"
-#include "input_error.h"
-#include "report.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/report.h>
 
 namespace warpcheck {
 

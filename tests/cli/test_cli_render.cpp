@@ -13,8 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "exr_io.h"
-#include "image_io.h"
+#include "test_files.h"
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/image_io.h>
 
 namespace warpcheck {
 namespace {
@@ -29,32 +30,11 @@ struct RunResult {
   std::string err, out;
 };
 
-class CliRenderTest : public ::testing::Test {
+class CliRenderTest : public test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           (std::string("warpcheck_test_cli_render_") + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir_);
-  }
+  CliRenderTest() : ScratchDirTest("test_cli_render") {}
 
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  std::string write(const std::string& name, const std::string& text) const {
-    std::ofstream(path(name), std::ios::binary) << text;
-    return path(name);
-  }
-
-  static std::string readText(const std::string& file) {
-    std::ifstream in(file, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
+  static std::string readText(const std::string& file) { return test::readText(file); }
 
   /// Runs `warpcheck <args>` (arguments already shell-quoted where needed).
   RunResult run(const std::string& args) const {
@@ -85,8 +65,6 @@ class CliRenderTest : public ::testing::Test {
     return "render '" + scene + "' --camera '" + camera + "' --out '" + path("out.exr") +
            "' --preview '" + path("out.png") + "'";
   }
-
-  fs::path dir_;
 };
 
 const char* kGoodCamera =

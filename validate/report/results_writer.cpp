@@ -1,30 +1,25 @@
-#include "results_writer.h"
+#include <warpcheck/validate/report/results_writer.h>
 
 #include <fmt/format.h>
-#include <sys/utsname.h>
 
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "atomic_file.h"
-#include "exr_io.h"
-#include "frame.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/validate/report/number_text.h>
+#include <warpcheck/validate/report/table3_columns.h>
 
 namespace warpcheck {
 
 namespace {
 
-/// Shortest representation that round-trips (fmt's default), so CSVs are bit-faithful.
-std::string num(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return fmt::format("{}", v);
-}
+using report::roundTripText;
 
 nlohmann::json jnum(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
@@ -34,17 +29,6 @@ nlohmann::json motionJson(const Motion& m) {
 
 std::string policyName(const RefreshPolicy& r) {
   return r.kind == RefreshPolicy::Kind::Open ? "open" : "closed";
-}
-
-std::string trimmedCommandOutput(const char* command) {
-  std::string out;
-  if (FILE* pipe = popen(command, "r")) {
-    std::array<char, 256> buf{};
-    while (fgets(buf.data(), int(buf.size()), pipe)) out += buf.data();
-    pclose(pipe);
-  }
-  while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
-  return out;
 }
 
 std::vector<std::string> csvHeader() {
@@ -87,23 +71,23 @@ void appendFrameRow(std::string& out, const SequenceResult& seq, const FrameReco
   for (int c = 0; c < kComparisonCount; ++c) {
     const bool present = c != kCandidate || r.hasCandidate;
     for (const auto& [name, value] : frameColumns(kComparisonNames[c], r.metrics[size_t(c)])) {
-      cells.push_back(present ? num(value) : "");
+      cells.push_back(present ? roundTripText(value) : "");
     }
   }
   for (double v :
        {r.predictedSample.totalPx(), r.predictedBound.totalPx(), r.predictedSample.linearizationPx,
         r.predictedSample.smallRotationPx, r.psnrDb, r.holeFraction}) {
-    cells.push_back(num(v));
+    cells.push_back(roundTripText(v));
   }
   const MaskCounts& n = r.metrics[kTotal].counts;
-  for (size_t c : {n.visible, n.occluded, n.out_of_frame, n.behind, n.sky}) {
+  for (size_t c : {n.visible, n.occluded, n.outOfFrame, n.behind, n.sky}) {
     cells.push_back(std::to_string(c));
   }
-  cells.push_back(std::to_string(r.metrics[kTotal].all.max_i));
-  cells.push_back(std::to_string(r.metrics[kTotal].all.max_j));
-  for (int i = 0; i < 6; ++i) cells.push_back(num(r.p[i]));
+  cells.push_back(std::to_string(r.metrics[kTotal].all.maxI));
+  cells.push_back(std::to_string(r.metrics[kTotal].all.maxJ));
+  for (int i = 0; i < 6; ++i) cells.push_back(roundTripText(r.p[i]));
   for (double v : {r.groundTruthS, r.diS, r.diIncrementalS, r.lfS, r.lfIncrementalS}) {
-    cells.push_back(num(v));
+    cells.push_back(roundTripText(v));
   }
   out += fmt::format("{}\n", fmt::join(cells, ","));
 }
@@ -121,16 +105,16 @@ nlohmann::json perFrameArrays(const SequenceResult& seq) {
         a[name].push_back(jnum(value));
       }
       // Where the largest error is (pixel column i, row j; -1 for an empty set).
-      a[columnName(kComparisonNames[c], "all", "max_i")].push_back(m.all.max_i);
-      a[columnName(kComparisonNames[c], "all", "max_j")].push_back(m.all.max_j);
-      a[columnName(kComparisonNames[c], "noc", "max_i")].push_back(m.noc.max_i);
-      a[columnName(kComparisonNames[c], "noc", "max_j")].push_back(m.noc.max_j);
+      a[columnName(kComparisonNames[c], "all", "max_i")].push_back(m.all.maxI);
+      a[columnName(kComparisonNames[c], "all", "max_j")].push_back(m.all.maxJ);
+      a[columnName(kComparisonNames[c], "noc", "max_i")].push_back(m.noc.maxI);
+      a[columnName(kComparisonNames[c], "noc", "max_j")].push_back(m.noc.maxJ);
     }
     // Pixels per mask class of the ground truth (DESIGN.md §5 classes).
     const MaskCounts& n = r.metrics[kTotal].counts;
     a["count_visible"].push_back(n.visible);
     a["count_occluded"].push_back(n.occluded);
-    a["count_out_of_frame"].push_back(n.out_of_frame);
+    a["count_out_of_frame"].push_back(n.outOfFrame);
     a["count_behind"].push_back(n.behind);
     a["count_sky"].push_back(n.sky);
     a["predicted_sample_total_px"].push_back(jnum(r.predictedSample.totalPx()));
@@ -220,24 +204,6 @@ void writeWorstFrame(const std::string& dir, const SequenceResult& s) {
 
 }  // namespace
 
-RunMetadata collectRunMetadata(const std::string& command) {
-  RunMetadata m;
-  m.warpcheckVersion = WARPCHECK_VERSION;
-  m.command = command;
-#ifdef WARPCHECK_SOURCE_SCENES_DIR
-  m.gitCommit = trimmedCommandOutput(
-      fmt::format("git -C '{}/..' rev-parse --short HEAD 2>/dev/null", WARPCHECK_SOURCE_SCENES_DIR)
-          .c_str());
-#endif
-  utsname u{};
-  if (uname(&u) == 0) m.machine = fmt::format("{} {} {}", u.nodename, u.sysname, u.machine);
-  const std::time_t now = std::time(nullptr);
-  std::array<char, 64> buf{};
-  std::strftime(buf.data(), buf.size(), "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  m.date = buf.data();
-  return m;
-}
-
 std::string framesCsv(const std::vector<SequenceResult>& results) {
   std::string out = fmt::format("{}\n", fmt::join(csvHeader(), ","));
   for (const SequenceResult& s : results)
@@ -276,52 +242,13 @@ std::string resultsJson(const ExperimentConfig& c, const std::vector<SequenceRes
   return j.dump(1) + "\n";
 }
 
-std::string table3Csv(const std::vector<SequenceResult>& results) {
-  std::string out =
-      "motion,refresh_avg,max_mse_px,small_rotation_px,linearization_px,gain_ops_model,"
-      "gain_measured,paper_refresh,paper_max_mse_px,paper_gain,gain_measured_vs_incremental_di,"
-      "longest_interval_under_threshold,longest_interval_capped\n";
-  for (const SequenceResult& s : results) {
-    const auto paper = [&](double v) { return s.spec.hasPaperValues ? num(v) : std::string(); };
-    const bool searched = s.longestIntervalUnderThreshold > 0;
-    out +=
-        fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", s.spec.name, num(s.refreshAvg),
-                    num(s.maxMeanPx[kTotal]), num(s.maxMeanPx[kSmallRotation]),
-                    num(s.maxMeanPx[kLinearization]), num(s.gains.opsModel), num(s.gains.measured),
-                    paper(s.spec.paperRefresh), paper(s.spec.paperMaxMsePx),
-                    paper(s.spec.paperGain), num(s.gains.measuredVsIncrementalDi),
-                    searched ? std::to_string(s.longestIntervalUnderThreshold) : "",
-                    searched ? (s.longestIntervalCapped ? "1" : "0") : "");
-  }
-  return out;
-}
-
-void printTable3(std::ostream& out, const std::vector<SequenceResult>& results) {
-  out << fmt::format("{:<6} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} | {:>7} {:>8} {:>6} {:>9}\n",
-                     "motion", "refresh", "max_mse", "small_rot", "linear", "gain_ops", "gain_dt",
-                     "vs_incDI", "paper_N", "paper_mse", "p_gain", "longest_N");
-  for (const SequenceResult& s : results) {
-    out << fmt::format(
-        "{:<6} {:>8.2f} {:>9.3f} {:>9.3f} {:>9.3f} {:>8.2f} {:>8.2f} {:>8.2f} | {:>7} {:>8} {:>6} "
-        "{:>9}\n",
-        s.spec.name, s.refreshAvg, s.maxMeanPx[kTotal], s.maxMeanPx[kSmallRotation],
-        s.maxMeanPx[kLinearization], s.gains.opsModel, s.gains.measured,
-        s.gains.measuredVsIncrementalDi, s.spec.hasPaperValues ? num(s.spec.paperRefresh) : "",
-        s.spec.hasPaperValues ? num(s.spec.paperMaxMsePx) : "",
-        s.spec.hasPaperValues ? num(s.spec.paperGain) : "",
-        s.longestIntervalUnderThreshold > 0
-            ? std::to_string(s.longestIntervalUnderThreshold) + (s.longestIntervalCapped ? "+" : "")
-            : "");
-  }
-}
-
 void writeResults(const std::string& dir, const ExperimentConfig& config,
                   const std::vector<SequenceResult>& results, const RunMetadata& meta,
-                  bool withTable3) {
+                  Table3File table3) {
   std::filesystem::create_directories(dir);
   writeFileAtomically(dir + "/results.json", resultsJson(config, results, meta));
   writeFileAtomically(dir + "/frames.csv", framesCsv(results));
-  if (withTable3) writeFileAtomically(dir + "/table3.csv", table3Csv(results));
+  if (table3 == Table3File::kWrite) writeFileAtomically(dir + "/table3.csv", report::table3Csv(report::table3Rows(results)));
   for (const SequenceResult& s : results) writeWorstFrame(dir, s);
 }
 

@@ -1,12 +1,12 @@
-#include "report_results.h"
+#include <warpcheck/validate/report/report_results.h>
 
 #include <fmt/format.h>
 
 #include <cmath>
 #include <limits>
 
-#include "input_error.h"
-#include "strict_json.h"
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck::report {
 

@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "atomic_file.h"
-#include "input_error.h"
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck::cli {
 

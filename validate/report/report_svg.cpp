@@ -1,4 +1,4 @@
-#include "report_svg.h"
+#include <warpcheck/validate/report/report_svg.h>
 
 #include <fmt/format.h>
 

@@ -1,0 +1,119 @@
+#include "cli_run.h"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/validate/experiment_runner.h>
+#include <warpcheck/validate/report/report.h>
+#include <warpcheck/validate/report/results_writer.h>
+#include <warpcheck/validate/report/table3_columns.h>
+
+#include "cli_common.h"
+#include "progress.h"
+
+namespace warpcheck {
+
+namespace {
+
+/// The options `run` and `paper` share; `experiment` is positional for `run` and an option
+/// for `paper`.
+struct RunArgs {
+  std::string experiment, out;
+  int frameLimit = 0;
+  bool noReport = false;
+};
+
+/// What differs between `run` and `paper` once the experiment file is known.
+struct RunFlavour {
+  std::string command;  ///< echoed into results.json
+  Table3File table3 = Table3File::kOmit;
+};
+
+void addSharedOptions(CLI::App& cmd, RunArgs& args) {
+  cmd.add_option("--frames", args.frameLimit, "Run at most this many frames per path (0 = all)")
+      ->check(CLI::NonNegativeNumber);
+  cmd.add_flag("--no-report", args.noReport, "Skip writing DIR/report/");
+}
+
+/// Checks that the output directory can be written (or created) before any work starts,
+/// without creating it: a run that fails on its inputs leaves nothing behind.
+void checkOutputDir(const std::string& dir) {
+  if (std::filesystem::is_directory(dir)) {
+    checkOutputPath(dir + "/results.json", "--out");
+  } else {
+    checkOutputPath(dir, "--out");  // its parent must exist and be writable
+  }
+}
+
+ExperimentOutcome runWithProgressLine(const ExperimentConfig& config, const std::string& command) {
+  ProgressLine progress(config.name);
+  ExperimentOutcome outcome =
+      runExperiment(config, command, [&progress](const std::string& label, long long done,
+                                                 long long total) {
+        progress.setLabel(label);
+        progress.setTotal(total);
+        progress.update(done);
+      });
+  progress.finish();
+  return outcome;
+}
+
+/// Runs the experiment, writes its results (and report), prints Table 3 and the written files.
+void runAndWrite(ExperimentConfig config, const RunArgs& args, const RunFlavour& flavour) {
+  if (args.frameLimit > 0) config.frameLimit = args.frameLimit;
+  checkOutputDir(args.out);
+  const ExperimentOutcome outcome = runWithProgressLine(config, flavour.command);
+  writeResults(args.out, config, outcome.sequences, outcome.metadata, flavour.table3);
+  if (!args.noReport) writeReport(args.out);
+
+  report::printTable3(std::cout, report::table3Rows(outcome.sequences));
+  if (flavour.table3 == Table3File::kWrite) {
+    std::cout << fmt::format("paper run took {:.1f} s\n", outcome.metadata.wallSeconds);
+    cli::reportOutput(args.out + "/table3.csv");
+  }
+  cli::reportOutput(args.out + "/results.json");
+  cli::reportOutput(args.out + "/frames.csv");
+  if (!args.noReport) cli::reportOutput(args.out + "/report/index.html");
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand("run",
+                                     "Run an experiment file: every sequence, every "
+                                     "model, metrics per frame; writes results.json and "
+                                     "frames.csv");
+  cmd->add_option("experiment", args->experiment, "Experiment JSON (scenes/experiments/*.json)")
+      ->required();
+  cmd->add_option("--out", args->out, "Output directory")->required();
+  addSharedOptions(*cmd, *args);
+  cmd->callback([args] {
+    runAndWrite(loadExperiment(args->experiment), *args,
+                {"warpcheck run " + args->experiment, Table3File::kOmit});
+  });
+}
+
+void addPaperCommand(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  args->out = "reports/paper";
+  CLI::App* cmd = app.add_subcommand(
+      "paper",
+      "Reproduce the paper's Table 3 with ray-traced ground truth: seven sequences on "
+      "scenes/hills.json at 320x240 (the main job)");
+  cmd->add_option("--out", args->out, "Output directory");
+  cmd->add_option("--experiment", args->experiment,
+                  "Experiment file to run instead of scenes/experiments/paper.json");
+  addSharedOptions(*cmd, *args);
+  cmd->callback([args] {
+    const std::string file =
+        args->experiment.empty() ? scenesDirectory() + "/experiments/paper.json" : args->experiment;
+    runAndWrite(loadExperiment(file), *args, {"warpcheck paper", Table3File::kWrite});
+  });
+}
+
+}  // namespace warpcheck
