@@ -2,8 +2,8 @@
 /// Flow file I/O (DESIGN.md §5): the warpcheck flow EXR contract and the interop formats
 /// Middlebury `.flo`, KITTI 16-bit PNG, numpy `.npy` and `.pfm`.
 ///
-/// In memory every format maps to a FlowField (flow_field.h, DESIGN.md §2: target − source in pixels at
-/// the source pixel, u then v, row 0 at the top). "Unknown" flow is NaN in both u and v.
+/// In memory every format maps to a FlowField (flow_field.h, DESIGN.md §2: target − source in
+/// pixels at the source pixel, u then v, row 0 at the top). "Unknown" flow is NaN in both u and v.
 ///
 /// Reliability (DESIGN.md §8): every header is checked before anything is allocated — width and
 /// height in [1, kMaxImageSide], width·height ≤ kMaxImagePixels (raytrace/camera.h), and the
@@ -36,14 +36,14 @@ inline constexpr const char* kMaskChannel = "mask";
 /// p and p0 are the six motion parameters in DESIGN.md §3 order (Tx, Ty, Tz, Ωx, Ωy, Ωz);
 /// OpenEXR has no double-vector attribute, so each is stored as two V3d (three doubles)
 /// attributes: `<name>.T` = (Tx, Ty, Tz) and `<name>.Omega` = (Ωx, Ωy, Ωz).
-inline constexpr const char* kAttrBaseFrame = "baseFrame";          ///< int
-inline constexpr const char* kAttrTargetFrame = "targetFrame";      ///< int
-inline constexpr const char* kAttrPT = "p.T";                       ///< V3d
-inline constexpr const char* kAttrPOmega = "p.Omega";               ///< V3d
-inline constexpr const char* kAttrP0T = "p0.T";                     ///< V3d
-inline constexpr const char* kAttrP0Omega = "p0.Omega";             ///< V3d
-inline constexpr const char* kAttrConventions = "conventions";      ///< string, conventionsText()
-inline constexpr const char* kAttrVersion = "warpcheckVersion";     ///< string, WARPCHECK_VERSION
+inline constexpr const char* kAttrBaseFrame = "baseFrame";       ///< int
+inline constexpr const char* kAttrTargetFrame = "targetFrame";   ///< int
+inline constexpr const char* kAttrPT = "p.T";                    ///< V3d
+inline constexpr const char* kAttrPOmega = "p.Omega";            ///< V3d
+inline constexpr const char* kAttrP0T = "p0.T";                  ///< V3d
+inline constexpr const char* kAttrP0Omega = "p0.Omega";          ///< V3d
+inline constexpr const char* kAttrConventions = "conventions";   ///< string, conventionsText()
+inline constexpr const char* kAttrVersion = "warpcheckVersion";  ///< string, WARPCHECK_VERSION
 
 /// Everything a flow EXR holds.
 struct FlowExrContent {
@@ -51,9 +51,9 @@ struct FlowExrContent {
   /// Extra models, e.g. {"di", ...}, {"lf-incremental", ...}: channels `flow.<name>.u/.v`.
   /// Names are [A-Za-z0-9_-]+; each field has gt's size (its mask is not stored).
   std::vector<std::pair<std::string, FlowField>> models;
-  int base = 0, target = 0;   ///< frame indices
-  std::array<double, 6> p{};  ///< motion parameters base → target (DESIGN.md §3 order)
-  std::array<double, 6> p0{}; ///< linearization point (DESIGN.md §3, paper §4.1)
+  int base = 0, target = 0;    ///< frame indices
+  std::array<double, 6> p{};   ///< motion parameters base → target (DESIGN.md §3 order)
+  std::array<double, 6> p0{};  ///< linearization point (DESIGN.md §3, paper §4.1)
   /// Filled by readFlowExr from the file (empty if absent); writeFlowExr always writes
   /// conventionsText() and WARPCHECK_VERSION, ignoring these.
   std::string conventions, version;
