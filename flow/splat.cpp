@@ -20,12 +20,7 @@ constexpr int kRowGrain = 8;  // rows per TBB task (see ground_truth.cpp for the
 
 void checkSizes(int w, int h, std::span<const float> rgb, const FlowField& flow,
                 std::span<const float> depth, const SplatOptions& options) {
-  if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide ||
-      (long long)w * h > kMaxImagePixels) {
-    throw InputError("", "splat target size",
-                     fmt::format("{}x{} outside 1..{} per side or above {} pixels", w, h,
-                                 kMaxImageSide, kMaxImagePixels));
-  }
+  checkImageSize("", "splat target width", w, "splat target height", h);
   const size_t n = flow.pixelCount();
   if (flow.u.size() != n || flow.v.size() != n || n == 0) {
     throw InputError("", "splat flow",

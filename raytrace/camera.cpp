@@ -11,15 +11,6 @@ namespace warpcheck {
 
 namespace {
 
-void checkSize(int width, int height) {
-  if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide ||
-      (long long)width * height > kMaxImagePixels) {
-    throw InputError("", "",
-                     fmt::format("image size {}x{} outside 1..{} per side or above {} pixels",
-                                 width, height, kMaxImageSide, kMaxImagePixels));
-  }
-}
-
 glm::dmat3 rotationAboutAxis(int axis, double radians) {
   const double c = std::cos(radians), s = std::sin(radians);
   glm::dmat3 m(1.0);
@@ -34,14 +25,38 @@ glm::dmat3 rotationAboutAxis(int axis, double radians) {
 
 }  // namespace
 
+bool imageSizeWithinCaps(long long width, long long height) {
+  return width >= 1 && height >= 1 && width <= kMaxImageSide && height <= kMaxImageSide &&
+         width * height <= kMaxImagePixels;
+}
+
+void checkImageSize(const std::string& file, std::string_view widthWhere, long long width,
+                    std::string_view heightWhere, long long height) {
+  const auto checkSide = [&](std::string_view where, long long side) {
+    if (side < 1 || side > kMaxImageSide) {
+      throw InputError(
+          file, std::string(where),
+          fmt::format("value {} is outside [1, {}] (kMaxImageSide)", side, kMaxImageSide));
+    }
+  };
+  checkSide(widthWhere, width);
+  checkSide(heightWhere, height);
+  // Both sides are at most kMaxImageSide here, so the product cannot overflow.
+  if (width * height > kMaxImagePixels) {
+    throw InputError(file, "width*height",
+                     fmt::format("{}x{} = {} pixels exceeds the cap of {} (kMaxImagePixels)", width,
+                                 height, width * height, kMaxImagePixels));
+  }
+}
+
 Intrinsics Intrinsics::fromHfov(int width, int height, double hfovDeg) {
-  checkSize(width, height);
+  checkImageSize("", "width", width, "height", height);
   const double f = 0.5 * width / std::tan(0.5 * glm::radians(hfovDeg));
   return fromFocal(width, height, f);
 }
 
 Intrinsics Intrinsics::fromFocal(int width, int height, double focalPx) {
-  checkSize(width, height);
+  checkImageSize("", "width", width, "height", height);
   return Intrinsics{width, height, focalPx, focalPx, 0.5 * width, 0.5 * height};
 }
 

@@ -20,6 +20,7 @@
 #include <mutex>
 
 #include "atomic_file.h"
+#include "camera.h"
 #include "input_error.h"
 
 namespace warpcheck {
@@ -248,10 +249,7 @@ ExrReader::ExrReader(const std::string& path) : impl_(std::make_unique<Impl>()) 
     impl_->fail("dataWindow", fmt::format("origin ({}, {}) must be (0, 0)", dw.min.x, dw.min.y));
   }
   const long long w = (long long)dw.max.x + 1, hgt = (long long)dw.max.y + 1;
-  if (w < 1 || hgt < 1 || w > kMaxImageSide || hgt > kMaxImageSide || w * hgt > kMaxImagePixels) {
-    impl_->fail("dataWindow", fmt::format("size {}x{} outside 1..{} per side or above {} pixels", w,
-                                          hgt, kMaxImageSide, kMaxImagePixels));
-  }
+  checkImageSize(path, "dataWindow width", w, "dataWindow height", hgt);
   impl_->width = int(w);
   impl_->height = int(hgt);
 }

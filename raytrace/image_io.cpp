@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "atomic_file.h"
+#include "camera.h"
 #include "input_error.h"
 
 namespace warpcheck {
@@ -75,13 +76,11 @@ ImageFloat readImageFloat(const std::string& path) {
   if (!in) throw InputError(path, "", fmt::format("cannot read image: {}", OIIO::geterror()));
   const OIIO::ImageSpec& spec = in->spec();
   const long long w = spec.width, h = spec.height;
-  if (w < 1 || h < 1 || w > kMaxImageSide || h > kMaxImageSide || w * h > kMaxImagePixels ||
-      spec.nchannels < 1 || spec.nchannels > kMaxImageChannels || spec.depth > 1) {
+  checkImageSize(path, "width", w, "height", h);
+  if (spec.nchannels < 1 || spec.nchannels > kMaxImageChannels || spec.depth > 1) {
     throw InputError(path, "header",
-                     fmt::format("image size {}x{}x{} (depth {}) outside 1..{} per side, {} "
-                                 "pixels, 1..{} channels, 2D",
-                                 w, h, spec.nchannels, spec.depth, kMaxImageSide, kMaxImagePixels,
-                                 kMaxImageChannels));
+                     fmt::format("{} channels (depth {}) outside 1..{} channels, 2D",
+                                 spec.nchannels, spec.depth, kMaxImageChannels));
   }
   ImageFloat image{int(w), int(h), spec.nchannels, {}};
   image.pixels.resize(size_t(w) * size_t(h) * size_t(spec.nchannels));
