@@ -2,21 +2,17 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <cctype>
 #include <cstdio>
 #include <filesystem>
 
 #include "atomic_file.h"
+#include "file_extension.h"
 #include "input_error.h"
 
 namespace warpcheck::cli {
 
 void requireExtension(const std::string& path, std::string_view extension, const char* flag) {
-  std::string actual = std::filesystem::path(path).extension().string();
-  std::transform(actual.begin(), actual.end(), actual.begin(),
-                 [](unsigned char c) { return char(std::tolower(c)); });
-  if (actual != extension) {
+  if (lowerExtension(path) != extension) {
     throw InputError(path, flag, fmt::format("expected a file name ending in {}", extension));
   }
 }
