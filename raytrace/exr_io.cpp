@@ -11,6 +11,7 @@
 #include <OpenEXR/ImfMatrixAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfVecAttribute.h>
 #include <fmt/format.h>
 
 #include <charconv>
@@ -135,6 +136,9 @@ void writeExrChannels(const std::string& path, int width, int height,
     for (const auto& [name, v] : attributes.matrices) {
       header.insert(name, Imf::M44dAttribute(toImath(v)));
     }
+    for (const auto& [name, v] : attributes.vectors) {
+      header.insert(name, Imf::V3dAttribute(Imath::V3d(v.x, v.y, v.z)));
+    }
     Imf::FrameBuffer buffer;
     // OpenEXR does not convert FLOAT slices to HALF channels on write: convert here (Imath's
     // half(float) rounds to nearest even) into one contiguous plane per HALF channel.
@@ -210,6 +214,7 @@ void writeFrameExr(const std::string& path, const Frame& frame, const FrameMetad
 struct ExrReader::Impl {
   std::string path;
   std::unique_ptr<Imf::InputFile> file;
+  Imath::Box2i window;
   int width = 0, height = 0;
 
   [[noreturn]] void fail(const std::string& where, const std::string& what) const {
@@ -230,7 +235,8 @@ struct ExrReader::Impl {
   }
 };
 
-ExrReader::ExrReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+ExrReader::ExrReader(const std::string& path, ExrReadRules rules)
+    : impl_(std::make_unique<Impl>()) {
   installSizeLimits();
   impl_->path = path;
   try {
@@ -239,17 +245,19 @@ ExrReader::ExrReader(const std::string& path) : impl_(std::make_unique<Impl>()) 
     impl_->fail("", fmt::format("cannot read EXR: {}", e.what()));
   }
   const Imf::Header& h = impl_->file->header();
-  if (h.hasTileDescription() || !impl_->file->isComplete()) {
-    // isComplete() is false when pixel data is missing (a truncated file).
-    if (h.hasTileDescription()) impl_->fail("header", "tiled EXR files are not supported");
-    impl_->fail("", "EXR file is incomplete (truncated pixel data)");
+  if (h.hasTileDescription() && !rules.tiled) {
+    impl_->fail("header", "tiled EXR files are not supported");
   }
+  // isComplete() is false when pixel data is missing (a truncated file).
+  if (!impl_->file->isComplete()) impl_->fail("", "EXR file is incomplete (truncated pixel data)");
   const Imath::Box2i dw = h.dataWindow();
-  if (dw.min.x != 0 || dw.min.y != 0) {
+  if ((dw.min.x != 0 || dw.min.y != 0) && !rules.anyOrigin) {
     impl_->fail("dataWindow", fmt::format("origin ({}, {}) must be (0, 0)", dw.min.x, dw.min.y));
   }
-  const long long w = (long long)dw.max.x + 1, hgt = (long long)dw.max.y + 1;
+  const long long w = (long long)dw.max.x - dw.min.x + 1;
+  const long long hgt = (long long)dw.max.y - dw.min.y + 1;
   checkImageSize(path, "dataWindow width", w, "dataWindow height", hgt);
+  impl_->window = dw;
   impl_->width = int(w);
   impl_->height = int(hgt);
 }
@@ -264,6 +272,17 @@ int ExrReader::height() const { return impl_->height; }
 
 bool ExrReader::hasChannel(std::string_view name) const {
   return impl_->file->header().channels().findChannel(std::string(name)) != nullptr;
+}
+
+std::optional<ExrChannelInfo> ExrReader::findChannel(std::string_view name) const {
+  const Imf::Channel* ch = impl_->file->header().channels().findChannel(std::string(name));
+  if (ch == nullptr) return std::nullopt;
+  ExrChannelInfo info;
+  info.type = ch->type == Imf::UINT   ? ExrSampleType::Uint
+              : ch->type == Imf::HALF ? ExrSampleType::Half
+                                      : ExrSampleType::Float;
+  info.subsampled = ch->xSampling != 1 || ch->ySampling != 1;
+  return info;
 }
 
 std::vector<std::string> ExrReader::channelNames() const {
@@ -290,12 +309,14 @@ void ExrReader::read(std::span<const ExrChannelIn> channels) {
     char* base = wantUint ? reinterpret_cast<char*>(c.uints) : reinterpret_cast<char*>(c.floats);
     if (base == nullptr) throw RuntimeFailure("ExrReader::read: no destination for " + c.name);
     const size_t sample = wantUint ? sizeof(uint32_t) : sizeof(float);
-    buffer.insert(c.name, Imf::Slice(wantUint ? Imf::UINT : Imf::FLOAT, base, sample * c.stride,
-                                     sample * c.stride * size_t(impl_->width)));
+    // Slice::Make offsets the base pointer so that the data window's origin lands on sample 0.
+    buffer.insert(c.name,
+                  Imf::Slice::Make(wantUint ? Imf::UINT : Imf::FLOAT, base, impl_->window,
+                                   sample * c.stride, sample * c.stride * size_t(impl_->width)));
   }
   try {
     impl_->file->setFrameBuffer(buffer);
-    impl_->file->readPixels(0, impl_->height - 1);
+    impl_->file->readPixels(impl_->window.min.y, impl_->window.max.y);
   } catch (const std::exception& e) {
     impl_->fail("", fmt::format("corrupt or truncated EXR pixel data: {}", e.what()));
   }
@@ -329,6 +350,13 @@ std::optional<glm::dmat4> ExrReader::findMatrix(const std::string& name) const {
   return fromImath(a->value());
 }
 
+std::optional<glm::dvec3> ExrReader::findVector(const std::string& name) const {
+  const auto* a = impl_->find<Imf::V3dAttribute>(name, "v3d");
+  if (a == nullptr) return std::nullopt;
+  const Imath::V3d& v = a->value();
+  return glm::dvec3(v.x, v.y, v.z);
+}
+
 namespace {
 template <typename T>
 T required(const std::optional<T>& v, const std::string& path, const std::string& name) {
@@ -348,6 +376,9 @@ std::string ExrReader::requireString(const std::string& name) const {
 }
 glm::dmat4 ExrReader::requireMatrix(const std::string& name) const {
   return required(findMatrix(name), path(), name);
+}
+glm::dvec3 ExrReader::requireVector(const std::string& name) const {
+  return required(findVector(name), path(), name);
 }
 
 // ---- frame reading -------------------------------------------------------------------------

@@ -68,6 +68,7 @@ struct ExrAttributes {
   std::map<std::string, int> ints;
   std::map<std::string, std::string> strings;
   std::map<std::string, glm::dmat4> matrices;  ///< m44d, layout as for worldFromCamera above
+  std::map<std::string, glm::dvec3> vectors;   ///< v3d (three doubles)
 };
 
 /// Writes a scanline EXR (ZIP, lossless) with the given channels and attributes atomically.
@@ -84,12 +85,28 @@ struct ExrChannelIn {
   size_t stride = 1;
 };
 
+/// A channel as the file stores it.
+struct ExrChannelInfo {
+  ExrSampleType type = ExrSampleType::Float;
+  bool subsampled = false;  ///< x or y sampling other than 1 (ExrReader::read rejects these)
+};
+
+/// What an ExrReader accepts beyond the size caps, which always apply. The defaults are the
+/// frame EXR contract; interop readers (flow EXRs written by other tools) relax them.
+struct ExrReadRules {
+  /// Accept a data window whose origin is not (0, 0); pixels are read relative to the origin.
+  bool anyOrigin = false;
+  /// Accept tiled files (OpenEXR reads them as scanlines; tile sizes are capped as well).
+  bool tiled = false;
+};
+
 /// A validated, open EXR file. The constructor checks the header before anything is allocated
-/// from it: size within kMaxImageSide per side and kMaxImagePixels, data window origin (0, 0),
-/// scanline (not tiled/deep) image.
+/// from it: size within kMaxImageSide per side and kMaxImagePixels (checkImageSize,
+/// raytrace/camera.h), and by default data window origin (0, 0) and a scanline (not tiled/deep)
+/// image. Every EXR warpcheck reads goes through this class, so every EXR gets the same caps.
 class ExrReader {
  public:
-  explicit ExrReader(const std::string& path);
+  explicit ExrReader(const std::string& path, ExrReadRules rules = {});
   ExrReader(ExrReader&&) noexcept;
   ExrReader& operator=(ExrReader&&) noexcept;
   ~ExrReader();
@@ -100,6 +117,9 @@ class ExrReader {
   size_t pixelCount() const { return size_t(width()) * size_t(height()); }
 
   bool hasChannel(std::string_view name) const;
+  /// The channel's type and sampling, nullopt when absent.
+  std::optional<ExrChannelInfo> findChannel(std::string_view name) const;
+  /// Every channel name, sorted (OpenEXR's channel list order).
   std::vector<std::string> channelNames() const;
   /// Reads all listed channels in one pass. A missing channel, a UINT channel read as float or
   /// a HALF/FLOAT channel read as uint, or corrupt/truncated pixel data is an InputError.
@@ -110,11 +130,13 @@ class ExrReader {
   std::optional<int> findInt(const std::string& name) const;
   std::optional<std::string> findString(const std::string& name) const;
   std::optional<glm::dmat4> findMatrix(const std::string& name) const;
+  std::optional<glm::dvec3> findVector(const std::string& name) const;  ///< v3d
   /// As above but absent is an InputError naming the attribute.
   double requireDouble(const std::string& name) const;
   int requireInt(const std::string& name) const;
   std::string requireString(const std::string& name) const;
   glm::dmat4 requireMatrix(const std::string& name) const;
+  glm::dvec3 requireVector(const std::string& name) const;
 
  private:
   struct Impl;
