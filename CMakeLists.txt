@@ -26,8 +26,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
-# Interface targets for warnings and flags (DESIGN.md §9). No -ffast-math: results must be
-# bit-identical across runs and thread counts (DESIGN.md §8).
+# Interface targets for warnings and flags (docs/design.md §9). No -ffast-math: results must be
+# bit-identical across runs and thread counts (docs/design.md §8).
 add_library(warpcheck_warnings INTERFACE)
 target_compile_options(warpcheck_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                                                     -Wno-missing-field-initializers)

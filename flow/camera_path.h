@@ -1,7 +1,7 @@
 #pragma once
 /// Camera paths: a strictly validated JSON file that gives the intrinsics and one
 /// world_from_camera pose per frame, either integrated from the camera's ego-motion or listed
-/// explicitly (DESIGN.md §2, §3, §8; format in docs/flow-notes.md).
+/// explicitly (docs/design.md §2, §3, §8; format in docs/flow-notes.md).
 ///
 /// Ego-motion is given in the body frame = camera axes (x right, y down, z forward):
 /// tz > 0 flies forward, ty > 0 moves down, rx > 0 pitches the nose up, ry > 0 yaws right,
@@ -33,7 +33,7 @@ struct VelocityRamp {
   double at(double fraction) const { return start + (end - start) * fraction; }
 };
 
-/// The ego-motion section of a path, converted to SI, in DESIGN.md §3 order
+/// The ego-motion section of a path, converted to SI, in docs/design.md §3 order
 /// (tx, ty, tz, rx, ry, rz).
 struct EgoVelocity {
   std::array<VelocityRamp, 6> dof;

@@ -1,6 +1,6 @@
 #pragma once
 /// The viewer's commanded motion as seen from a base frame, and the linearization point taken
-/// from it (paper §4.1, DESIGN.md §3). A renderer knows its own velocity and acceleration, so
+/// from it (paper §4.1, docs/design.md §3). A renderer knows its own velocity and acceleration, so
 /// the incremental models and p0 may use it; it is read off the camera path's next three poses
 /// (not off the images, so it is no ground truth of the flow).
 ///
@@ -32,7 +32,7 @@ bool isAccelerated(double dp, double ddp, double pFirst);
 CommandedMotion commandedMotion(const CameraPath& path, int base);
 
 /// The linearization point for an expected refresh interval of `expectedInterval` frames:
-/// the commanded motion at half of it (paper §4.1; DESIGN.md §3).
+/// the commanded motion at half of it (paper §4.1; docs/design.md §3).
 inline Motion linearizationPoint(const CommandedMotion& command, double expectedInterval) {
   return command.at(0.5 * expectedInterval);
 }

@@ -323,7 +323,7 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   index["bases"] = bases;
   index["frames"] = std::move(frameRecords);
   index["pairs"] = std::move(pairRecords);
-  // Last, so its presence means every file it names is complete (DESIGN.md §8).
+  // Last, so its presence means every file it names is complete (docs/design.md §8).
   writeFileAtomically(outDir + "/" + kIndexFile, index.dump(2) + "\n");
 }
 

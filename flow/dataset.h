@@ -1,5 +1,5 @@
 #pragma once
-/// Dataset export (DESIGN.md §5 "Dataset directory"): every frame of a camera path ray traced
+/// Dataset export (docs/design.md §5 "Dataset directory"): every frame of a camera path ray traced
 /// to a frame EXR, and for base–target pairs the exact ground-truth flow (with visibility) and
 /// the flow of every model, indexed by `dataset.json`, so users can run their own warps on the
 /// frames and compare with the truth. Layout (docs/dataset-notes.md):
@@ -52,7 +52,7 @@ struct DatasetOptions {
   std::function<void(int, int)> onProgress;
 };
 
-/// Checks options before any work (DESIGN.md §8): refresh in [1, kMaxPathFrames], every
+/// Checks options before any work (docs/design.md §8): refresh in [1, kMaxPathFrames], every
 /// model name known, at least one. InputError naming the flag ("--refresh", "--models") and
 /// the value otherwise.
 void checkDatasetOptions(const DatasetOptions& options);

@@ -20,7 +20,7 @@ using detail::valueOrNan;
 using detail::WarpTerms;
 using detail::warpTerms;
 
-/// Image-plane x of every column's pixel centre (DESIGN.md §2: x = i + 0.5 − cx).
+/// Image-plane x of every column's pixel centre (docs/design.md §2: x = i + 0.5 − cx).
 std::vector<float> columnCoordinates(const Intrinsics& in) {
   std::vector<float> xs(size_t(in.width));
   for (int i = 0; i < in.width; ++i) xs[size_t(i)] = float(i + 0.5 - in.cx);

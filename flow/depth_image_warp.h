@@ -1,6 +1,6 @@
 #pragma once
 /// The depth-image warp (McMillan's 3D warp with the small-rotation operator; paper eqs. 1–4,
-/// DESIGN.md §3), per frame and incrementally.
+/// docs/design.md §3), per frame and incrementally.
 ///
 /// Per pixel, with image-plane coordinates x = u − cx, y = v − cy (pixel centre u = i + 0.5)
 /// and f = fx = fy:
@@ -26,7 +26,7 @@ namespace detail {
 /// The motion-dependent parts of paper eq. 4 (A = x + a, B = y + b, C = f + c) and the flow
 /// numerators N_u = f A − x C = f a − x c, N_v = f b − y c (so u = x' − x = N_u / C). All of
 /// them are linear in p (zero at p = 0), which the incremental forms rely on. q = f/Z (0 for
-/// sky); p in DESIGN.md §3 order. Always inline: the dense loops vectorise, and compile for
+/// sky); p in docs/design.md §3 order. Always inline: the dense loops vectorise, and compile for
 /// the vector ISA of their caller (vector_isa.h).
 template <class T>
 struct WarpTerms {

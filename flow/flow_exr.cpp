@@ -1,4 +1,4 @@
-// The warpcheck flow EXR (DESIGN.md §5) on top of the shared EXR code (raytrace/exr_io.h), so
+// The warpcheck flow EXR (docs/design.md §5) on top of the shared EXR code (raytrace/exr_io.h), so
 // flow and frame EXRs share one reader and writer: the same size caps, corrupt-file handling and
 // atomic writes. What is flow-specific lives here: the channel and attribute names, model
 // channels and the mask classes.
@@ -38,7 +38,7 @@ void requireFlowChannel(const ExrReader& exr, const std::string& channel) {
   if (!c)
     throw InputError(
         exr.path(), "channels",
-        fmt::format("missing channel '{}' (flow EXR contract, DESIGN.md §5)", channel));
+        fmt::format("missing channel '{}' (flow EXR contract, docs/design.md §5)", channel));
   if (c->type == ExrSampleType::Uint)
     throw InputError(exr.path(), "channels/" + channel, "must be FLOAT (or HALF), found UINT");
   if (c->subsampled)
@@ -51,7 +51,7 @@ T requireAttribute(const std::optional<T>& value, const ExrReader& exr, const ch
   if (!value)
     throw InputError(
         exr.path(), attr,
-        fmt::format("missing {} header attribute (flow EXR contract, DESIGN.md §5)", type));
+        fmt::format("missing {} header attribute (flow EXR contract, docs/design.md §5)", type));
   return *value;
 }
 
@@ -185,7 +185,7 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
     for (size_t k = 0; k < mask32.size(); ++k) {
       if (mask32[k] > uint32_t(PixelClass::Sky))
         throw InputError(path, kMaskChannel,
-                         fmt::format("pixel ({}, {}) has class {}; classes are 0..4 (DESIGN.md §5)",
+                         fmt::format("pixel ({}, {}) has class {}; classes are 0..4 (docs/design.md §5)",
                                      k % gt.width, k / gt.width, mask32[k]));
       gt.mask[k] = uint8_t(mask32[k]);
     }

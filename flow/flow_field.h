@@ -1,13 +1,13 @@
 #pragma once
 /// A dense flow field stored at the source (base) frame: target − source in pixels, u then v
-/// (DESIGN.md §2), with the per-pixel class of DESIGN.md §5.
+/// (docs/design.md §2), with the per-pixel class of docs/design.md §5.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 namespace warpcheck {
 
-/// Mask classes of flow EXRs (contract, DESIGN.md §5).
+/// Mask classes of flow EXRs (contract, docs/design.md §5).
 enum class PixelClass : uint8_t {
   Visible = 0,
   Occluded = 1,

@@ -41,7 +41,7 @@ FloLayout checkFloHeader(Bytes head, uint64_t totalBytes, const std::string& nam
 }
 
 bool isUnknownFlo(float u, float v) {
-  // DESIGN.md §5 / Middlebury: unknown if |u| or |v| > 1e9; NaN counts as unknown too.
+  // docs/design.md §5 / Middlebury: unknown if |u| or |v| > 1e9; NaN counts as unknown too.
   return !(std::fabs(u) <= kFloUnknownThreshold && std::fabs(v) <= kFloUnknownThreshold);
 }
 

@@ -1,11 +1,11 @@
 #pragma once
-/// Flow file I/O (DESIGN.md §5): the warpcheck flow EXR contract and the interop formats
+/// Flow file I/O (docs/design.md §5): the warpcheck flow EXR contract and the interop formats
 /// Middlebury `.flo`, KITTI 16-bit PNG, numpy `.npy` and `.pfm`.
 ///
-/// In memory every format maps to a FlowField (flow_field.h, DESIGN.md §2: target − source in
+/// In memory every format maps to a FlowField (flow_field.h, docs/design.md §2: target − source in
 /// pixels at the source pixel, u then v, row 0 at the top). "Unknown" flow is NaN in both u and v.
 ///
-/// Reliability (DESIGN.md §8): every header is checked before anything is allocated — width and
+/// Reliability (docs/design.md §8): every header is checked before anything is allocated — width and
 /// height in [1, kMaxImageSide], width·height ≤ kMaxImagePixels (raytrace/camera.h), and the
 /// body size must equal the file size exactly. Every rejection is an InputError naming the file,
 /// the header field and the bad value. Every writer goes through AtomicOutput (temporary name +
@@ -24,7 +24,7 @@
 namespace warpcheck {
 
 // ---------------------------------------------------------------------------------------------
-// warpcheck flow EXR (contract, DESIGN.md §5)
+// warpcheck flow EXR (contract, docs/design.md §5)
 // ---------------------------------------------------------------------------------------------
 
 /// Channel names of the flow EXR. Per-model channels are `flow.<model>.u` / `flow.<model>.v`.
@@ -33,7 +33,7 @@ inline constexpr const char* kFlowChannelV = "flow.v";
 inline constexpr const char* kMaskChannel = "mask";
 
 /// Header attribute names of the flow EXR (same style as the frame EXR, raytrace/exr_io.h).
-/// p and p0 are the six motion parameters in DESIGN.md §3 order (Tx, Ty, Tz, Ωx, Ωy, Ωz);
+/// p and p0 are the six motion parameters in docs/design.md §3 order (Tx, Ty, Tz, Ωx, Ωy, Ωz);
 /// OpenEXR has no double-vector attribute, so each is stored as two V3d (three doubles)
 /// attributes: `<name>.T` = (Tx, Ty, Tz) and `<name>.Omega` = (Ωx, Ωy, Ωz).
 inline constexpr const char* kAttrBaseFrame = "baseFrame";       ///< int
@@ -52,8 +52,8 @@ struct FlowExrContent {
   /// Names are [A-Za-z0-9_-]+; each field has gt's size (its mask is not stored).
   std::vector<std::pair<std::string, FlowField>> models;
   int base = 0, target = 0;    ///< frame indices
-  std::array<double, 6> p{};   ///< motion parameters base → target (DESIGN.md §3 order)
-  std::array<double, 6> p0{};  ///< linearization point (DESIGN.md §3, paper §4.1)
+  std::array<double, 6> p{};   ///< motion parameters base → target (docs/design.md §3 order)
+  std::array<double, 6> p0{};  ///< linearization point (docs/design.md §3, paper §4.1)
   /// Filled by readFlowExr from the file (empty if absent); writeFlowExr always writes
   /// conventionsText() and WARPCHECK_VERSION, ignoring these.
   std::string conventions, version;

@@ -61,7 +61,7 @@ void checkDepthSize(const Intrinsics& intr, std::span<const float> depth) {
       throw InputError(
           "",
           fmt::format("baseDepth pixel ({}, {})", k % size_t(intr.width), k / size_t(intr.width)),
-          fmt::format("depth {} is not > 0 or +inf (DESIGN.md §2)", depth[k]));
+          fmt::format("depth {} is not > 0 or +inf (docs/design.md §2)", depth[k]));
     }
   }
   throw RuntimeFailure("groundTruthFlow: bad depth flagged but not found");
@@ -258,7 +258,7 @@ template <int N>
 #endif
 }
 
-/// N pixels of the exact reprojection (DESIGN.md §3) whose source columns have the centres
+/// N pixels of the exact reprojection (docs/design.md §3) whose source columns have the centres
 /// uSourceIn[0 .. N); accumulates lanes whose depth is not > 0 (NaN included) into `bad`.
 template <int N>
 [[gnu::always_inline]] inline void reprojectLanes(const RowConstants<N>& k, const float* depth,

@@ -1,6 +1,6 @@
 #pragma once
 /// Exact ground-truth flow from base depth and the true rigid transform, with the visibility
-/// classes of DESIGN.md §3 "Ground truth" and §5 (mask values).
+/// classes of docs/design.md §3 "Ground truth" and §5 (mask values).
 ///
 /// Per pixel (double maths): u = i + 0.5, x = u − cx; P_b = (x Z/fx, y Z/fy, Z);
 /// P_k = R P_b + t (R, t from `targetFromBase`, no small-rotation approximation);

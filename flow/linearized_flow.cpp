@@ -12,7 +12,7 @@ namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-/// The Jacobian of DESIGN.md §3 plus the flow at p0 (x'(p0) − x, y'(p0) − y), in double.
+/// The Jacobian of docs/design.md §3 plus the flow at p0 (x'(p0) − x, y'(p0) − y), in double.
 struct PixelLinearization {
   std::array<double, 12> J;
   double u0, v0;
@@ -34,7 +34,7 @@ inline PixelLinearization linearizePixel(double x, double y, double Z, double f,
     return r;
   }
   const double iC = 1.0 / C, iC2 = iC * iC, ff = f * f;
-  // f q / C = f²/(Z C). Row x' then row y', columns Tx, Ty, Tz, Ωx, Ωy, Ωz (DESIGN.md §3).
+  // f q / C = f²/(Z C). Row x' then row y', columns Tx, Ty, Tz, Ωx, Ωy, Ωz (docs/design.md §3).
   r.J = {f * q * iC,      0.0,       -f * q * A * iC2, -f * A * y * iC2, ff * iC + f * A * x * iC2,
          -f * y * iC,     0.0,       f * q * iC,       -f * q * B * iC2, -ff * iC - f * B * y * iC2,
          f * B * x * iC2, f * x * iC};
@@ -58,7 +58,7 @@ struct LinearizeConstants {
 };
 
 /// One row of linearize(): float and branch-free so it vectorises — the setup is part of the
-/// linearized flow's cost at every refresh (DESIGN.md §4 gain). Same formulas as
+/// linearized flow's cost at every refresh (docs/design.md §4 gain). Same formulas as
 /// linearizePixel (double). The outputs are parameters, not locals: GCC honours `__restrict`
 /// reliably only on parameters, and without it needs more alias checks than it will emit.
 [[gnu::always_inline]] inline void linearizeRow(
@@ -76,7 +76,7 @@ struct LinearizeConstants {
     const float A = x + t.a, B = y + t.b, C = f + t.c;
     const float iC = 1.0f / C, iC2 = iC * iC;
     const float fqC = f * q * iC, fAC2 = f * A * iC2, fBC2 = f * B * iC2, ffC = ff * iC;
-    // DESIGN.md §3 table; OP = x'(p0) − J p0 in flow form (x'(p0) − x = N_u / C).
+    // docs/design.md §3 table; OP = x'(p0) − J p0 in flow form (x'(p0) − x = N_u / C).
     const float jxTx = fqC, jxTz = -q * fAC2, jxWx = -y * fAC2, jxWy = ffC + x * fAC2,
                 jxWz = -f * y * iC;
     const float jyTy = fqC, jyTz = -q * fBC2, jyWx = -ffC - y * fBC2, jyWy = x * fBC2,

@@ -1,5 +1,5 @@
 #pragma once
-/// The linearized flow (paper §3.2, eqs. 5–10, with DESIGN.md §3's corrected scale factors):
+/// The linearized flow (paper §3.2, eqs. 5–10, with docs/design.md §3's corrected scale factors):
 /// a first-order expansion of the depth-image warp around a motion p0,
 ///   x̃ = x'(p0) + J(p0)(p − p0) = OP + J p,   OP = x'(p0) − J(p0) p0,
 /// with the ten non-zero entries of the 2×6 Jacobian J (A, B, C at p0):
@@ -8,7 +8,7 @@
 ///   ∂x'/∂Ωx = −f A y/C²         ∂y'/∂Ωx = −f²/C − f B y/C²
 ///   ∂x'/∂Ωy =  f²/C + f A x/C²  ∂y'/∂Ωy =  f B x/C²
 ///   ∂x'/∂Ωz = −f y/C            ∂y'/∂Ωz =  f x/C
-/// (the paper's printed eqs. 6, 8 and 10 have errors; see DESIGN.md §3).
+/// (the paper's printed eqs. 6, 8 and 10 have errors; see docs/design.md §3).
 #include <glm/glm.hpp>
 
 #include <array>

@@ -1,5 +1,5 @@
 #pragma once
-/// Rigid motion between two camera frames and the SE(3)/SO(3) maps behind it (DESIGN.md §3).
+/// Rigid motion between two camera frames and the SE(3)/SO(3) maps behind it (docs/design.md §3).
 ///
 /// Convention (read this before using any flow model):
 /// - `targetFromBase(pose_b, pose_k) = inverse(pose_k) · pose_b` maps a static point from
@@ -16,12 +16,12 @@
 
 namespace warpcheck {
 
-/// The six point-motion parameters of DESIGN.md §3, in the order (Tx, Ty, Tz, Ωx, Ωy, Ωz):
+/// The six point-motion parameters of docs/design.md §3, in the order (Tx, Ty, Tz, Ωx, Ωy, Ωz):
 /// metres and radians, for the motion from a base frame to a target frame.
 struct Motion {
   std::array<double, 6> p{0, 0, 0, 0, 0, 0};
 
-  /// Indices into `p` (DESIGN.md §3 order).
+  /// Indices into `p` (docs/design.md §3 order).
   enum Index : int { Tx = 0, Ty = 1, Tz = 2, Wx = 3, Wy = 4, Wz = 5 };
 
   Motion() = default;
@@ -68,7 +68,7 @@ struct Motion {
   friend bool operator==(const Motion&, const Motion&) = default;
 };
 
-/// Names of the six parameters in DESIGN.md §3 order: "Tx", "Ty", "Tz", "Rx", "Ry", "Rz"
+/// Names of the six parameters in docs/design.md §3 order: "Tx", "Ty", "Tz", "Rx", "Ry", "Rz"
 /// (the paper's table labels; Rx is Ωx).
 const char* motionParameterName(int index);
 
@@ -102,7 +102,7 @@ Twist logSE3(const glm::dmat4& transform);
 glm::dmat4 rigidInverse(const glm::dmat4& transform);
 
 /// G = inverse(worldFromTarget) · worldFromBase: maps camera-b points to camera-k points,
-/// P_k = R P_b + t (DESIGN.md §3).
+/// P_k = R P_b + t (docs/design.md §3).
 glm::dmat4 targetFromBase(const glm::dmat4& worldFromBase, const glm::dmat4& worldFromTarget);
 
 /// The paper's motion parameters of a relative transform: T = t, Ω = logSO3(R) (not the SE(3)

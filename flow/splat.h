@@ -1,5 +1,5 @@
 #pragma once
-/// Forward warp (splatting) of a base image by any flow (DESIGN.md §3 "Splatting"): each source
+/// Forward warp (splatting) of a base image by any flow (docs/design.md §3 "Splatting"): each source
 /// pixel lands on the nearest target pixel (the paper's "pixel accuracy"), the nearest surface
 /// wins a z-test, and a hole mask records target pixels nothing landed on.
 ///

@@ -5,7 +5,7 @@
 /// machine; the dense loops are compiled a second and third time for AVX2 and AVX-512 and the
 /// widest one the CPU runs is chosen at run time. Why: the loops are division-bound at SSE2's
 /// 4 floats per instruction (the depth-image warp divides twice per pixel), and 16 lanes make
-/// them memory-bound (DESIGN.md §7; numbers in docs/flow-notes.md).
+/// them memory-bound (docs/design.md §7; numbers in docs/flow-notes.md).
 ///
 /// Every variant performs the same IEEE float operations in the same order on every lane —
 /// +, −, ×, ÷ and conversions are correctly rounded on SSE2, AVX2 and AVX-512 alike, and the

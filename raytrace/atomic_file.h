@@ -1,5 +1,5 @@
 #pragma once
-/// Atomic output files (DESIGN.md §8): every output is written under a temporary name in the
+/// Atomic output files (docs/design.md §8): every output is written under a temporary name in the
 /// same directory and renamed onto its final name only when complete, so a killed or failed
 /// run never leaves a truncated file under a final name (and sweeps can resume from what is
 /// complete). rename(2) within one directory is atomic on POSIX file systems.

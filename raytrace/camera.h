@@ -1,6 +1,6 @@
 #pragma once
 /// Pinhole camera with OpenCV axes (x right, y down, z forward) and a `worldFromCamera` pose
-/// (DESIGN.md §2). Pixel (i, j) has its centre at u = i + 0.5, v = j + 0.5.
+/// (docs/design.md §2). Pixel (i, j) has its centre at u = i + 0.5, v = j + 0.5.
 #include <glm/glm.hpp>
 #include <string>
 #include <string_view>
@@ -9,14 +9,14 @@ namespace warpcheck {
 
 class JsonObject;
 
-/// Largest accepted image side and pixel count (documented in the README).
+/// Largest accepted image side and pixel count (docs/design.md §8).
 inline constexpr int kMaxImageSide = 16384;
 inline constexpr long long kMaxImagePixels = 1LL << 26;
 
 /// True if width and height are each in [1, kMaxImageSide] and width·height ≤ kMaxImagePixels.
 bool imageSizeWithinCaps(long long width, long long height);
 
-/// The one image-size rule for every image, frame and flow header (DESIGN.md §8): throws an
+/// The one image-size rule for every image, frame and flow header (docs/design.md §8): throws an
 /// InputError naming `file`, the field (`widthWhere`, `heightWhere`, or "width*height" for the
 /// pixel count), the value and the cap unless imageSizeWithinCaps(width, height). Call it before
 /// anything is allocated from the sizes.

@@ -1,5 +1,5 @@
 #pragma once
-/// RAII owners for Embree's device and scene handles (DESIGN.md §9: "Embree device and scene in
+/// RAII owners for Embree's device and scene handles (docs/design.md §9: "Embree device and scene in
 /// RAII wrappers with the error callback registered at creation"). Embree reports errors through
 /// a C callback; throwing across Embree's C API is not allowed, so the callback records the
 /// first error and the owners turn it into a RuntimeFailure at the next check (exit code 3).

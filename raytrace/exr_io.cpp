@@ -42,7 +42,7 @@ constexpr const char* kFrameIndex = "frameIndex";
 constexpr const char* kTimeS = "timeS";
 
 /// OpenEXR's own header sanity check then rejects oversized data windows while the file is
-/// opened, before it sizes any table from them (DESIGN.md §8: no allocation from an unchecked
+/// opened, before it sizes any table from them (docs/design.md §8: no allocation from an unchecked
 /// header size). The limit is process-wide; every warpcheck reader uses the same caps.
 void installSizeLimits() {
   static std::once_flag once;

@@ -1,7 +1,7 @@
 #pragma once
-/// OpenEXR I/O: frame EXRs (DESIGN.md §5) and a small generic channel writer/reader that the
+/// OpenEXR I/O: frame EXRs (docs/design.md §5) and a small generic channel writer/reader that the
 /// flow EXR format and other tools reuse, so every EXR gets the same size caps, corrupt-file
-/// handling and atomic writes (DESIGN.md §8).
+/// handling and atomic writes (docs/design.md §8).
 ///
 /// Frame EXR contract (scanline, ZIP compression, data window origin (0, 0)):
 ///   channels   R, G, B  HALF   linear RGB (absent for depth-only frames)
@@ -14,7 +14,7 @@
 ///                layout: element [c][r] equals glm's column-major [c][r], so the translation
 ///                is in [3][0..2] and Imath's `p * M` maps camera points to world points. This
 ///                is the transpose of the "world_from_camera" rows of camera JSON files.
-///              conventions       string, conventionsText() (DESIGN.md §2)
+///              conventions       string, conventionsText() (docs/design.md §2)
 ///              sceneName         string
 ///              sceneSeed         string, decimal (keeps all 64 bits)
 ///              warpcheckVersion  string, WARPCHECK_VERSION of the writer

@@ -1,5 +1,5 @@
 #pragma once
-/// Forests (DESIGN.md §1 "terrain and forests"): tree placement from a low-frequency zone mask
+/// Forests (docs/design.md §1 "terrain and forests"): tree placement from a low-frequency zone mask
 /// with a coverage fraction, and the few prototype meshes every tree instances (Embree
 /// RTC_GEOMETRY_TYPE_INSTANCE over one prototype scene each).
 #include <cstdint>

@@ -25,7 +25,7 @@ struct Frame {
   void resize(int w, int h, bool withShading);
 };
 
-/// What a frame EXR carries besides its pixels (DESIGN.md §5).
+/// What a frame EXR carries besides its pixels (docs/design.md §5).
 struct FrameMetadata {
   Camera camera;
   std::string sceneName;
@@ -34,7 +34,7 @@ struct FrameMetadata {
   double timeS = 0;
 };
 
-/// The conventions string written into every output's metadata (DESIGN.md §2).
+/// The conventions string written into every output's metadata (docs/design.md §2).
 const char* conventionsText();
 
 }  // namespace warpcheck

@@ -146,7 +146,7 @@ Heightfield loadHeightmap(const HeightmapTerrainDesc& d, const std::string& scen
   auto in = OIIO::ImageInput::open(d.resolvedPath);
   if (!in) fail(fmt::format("cannot read image ({})", OIIO::geterror()));
   const OIIO::ImageSpec spec = in->spec();
-  // Check the header's size before allocating anything from it (DESIGN.md §8).
+  // Check the header's size before allocating anything from it (docs/design.md §8).
   if (spec.width < 2 || spec.height < 2 || spec.width > kMaxTerrainSide ||
       spec.height > kMaxTerrainSide || (long long)spec.width * spec.height > kMaxTerrainVertices ||
       spec.depth > 1 || spec.nchannels < 1) {

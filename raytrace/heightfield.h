@@ -1,5 +1,5 @@
 #pragma once
-/// A regular terrain grid z = h(x, y) (DESIGN.md §2: x east, y north, z up, metres) with its
+/// A regular terrain grid z = h(x, y) (docs/design.md §2: x east, y north, z up, metres) with its
 /// origin at the south-west corner, and the seeded noise that generates procedural terrain.
 #include <cstdint>
 #include <glm/glm.hpp>
@@ -57,7 +57,7 @@ uint64_t hashMix(uint64_t x);
 /// Uniform double in [0, 1) from a hash value.
 inline double unitFromHash(uint64_t h) { return double(h >> 11) * 0x1.0p-53; }
 
-/// Builds the procedural terrain of DESIGN.md's default scene (parallel, deterministic).
+/// Builds the procedural terrain of the default scene (docs/design.md §1) (parallel, deterministic).
 Heightfield makeProceduralHeightfield(const ProceduralTerrainDesc& desc);
 
 /// Reads a heightmap with OpenImageIO (first channel; integer formats as their raw integer).

@@ -1,7 +1,7 @@
 #pragma once
 /// Non-EXR images through OpenImageIO: the 8-bit PNG preview of a frame and generic writers
 /// (reports' heatmaps, KITTI 16-bit flow PNGs) and a reader, all with the project's rules:
-/// outputs are atomic (atomic_file.h, DESIGN.md §8), inputs are size-checked, and failures are
+/// outputs are atomic (atomic_file.h, docs/design.md §8), inputs are size-checked, and failures are
 /// InputError (bad input or output location) or RuntimeFailure (a failed write). The file
 /// format follows the path's extension (.png, .tif, .exr, .jpg, ...).
 #include <cstdint>

@@ -1,7 +1,7 @@
 #pragma once
 /// Errors in user input (files, JSON, images): one message naming the file, the place in it
 /// (JSON path, header field, line) and what is wrong with which value. The CLI prints
-/// `warpcheck: error: <file>: <where>: <what>` and exits with code 2 (DESIGN.md §6, §8).
+/// `warpcheck: error: <file>: <where>: <what>` and exits with code 2 (docs/design.md §6, §8).
 #include <stdexcept>
 #include <string>
 

@@ -64,7 +64,7 @@ class FlushDenormalsScope {
 };
 
 // Primary rays: origin = camera position (float), direction = R (x/f, y/f, 1) with z = 1 in
-// camera space, so the hit parameter t equals the camera-space depth Z (DESIGN.md §2).
+// camera space, so the hit parameter t equals the camera-space depth Z (docs/design.md §2).
 struct PrimaryRays {
   glm::dmat3 worldFromCamera;
   glm::dvec3 originD;

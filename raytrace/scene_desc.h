@@ -1,5 +1,5 @@
 #pragma once
-/// The scene file (DESIGN.md §5, docs/raytrace-notes.md): a strictly validated JSON description
+/// The scene file (docs/design.md §5, docs/raytrace-notes.md): a strictly validated JSON description
 /// of the terrain (procedural fractal noise or a heightmap image), optional forests and the
 /// shading. Parsing only checks the JSON; heightmap files are read when the Scene is built.
 #include <array>

@@ -1,7 +1,7 @@
 #pragma once
 /// Strict JSON reading for every input file (scenes, cameras, camera paths, experiments):
 /// unknown keys, wrong types, NaN/inf and out-of-range values are InputErrors naming the file,
-/// the JSON path, the value and the rule (DESIGN.md §8; pbrt-v4's ReportUnused).
+/// the JSON path, the value and the rule (docs/design.md §8; pbrt-v4's ReportUnused).
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>

@@ -1,5 +1,5 @@
 # warpcheck::validate — the engine: metrics, experiments, sequences and refresh control, gains.
-# Inside validate the layers run engine -> report/ -> front-ends (cli/, DESIGN.md §1).
+# Inside validate the layers run engine -> report/ -> front-ends (cli/, docs/design.md §1).
 set(WARPCHECK_VALIDATE_HEADERS
   experiment.h experiment_runner.h gain.h metrics.h refresh_predictor.h run_metadata.h sequence.h)
 add_library(warpcheck_validate

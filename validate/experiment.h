@@ -1,7 +1,7 @@
 #pragma once
 /// Experiment files (scenes/experiments/*.json): which scene and camera paths to run, which
 /// warp models, the refresh policy and linearization rule, and which outputs to write.
-/// Strictly validated like every input (DESIGN.md §8); keys are documented in the README.
+/// Strictly validated like every input (docs/design.md §8); keys are documented in docs/formats.md.
 #include <nlohmann/json.hpp>
 
 #include <optional>
@@ -10,7 +10,7 @@
 
 namespace warpcheck {
 
-/// How base frames are chosen (DESIGN.md §4 "Refresh").
+/// How base frames are chosen (docs/design.md §4 "Refresh").
 struct RefreshPolicy {
   enum class Kind { Open, Closed };
   Kind kind = Kind::Open;
@@ -29,7 +29,7 @@ struct SequenceSpec {
   std::string pathFile;  ///< resolved against the experiment file's directory
   RefreshPolicy refresh;
   /// Optional user warp to judge: a directory mirroring a dataset's flow/ names,
-  /// BBBBBB-KKKKKK.{exr,flo,png,npy,pfm} (DESIGN.md §5); frames without a file are skipped.
+  /// BBBBBB-KKKKKK.{exr,flo,png,npy,pfm} (docs/design.md §5); frames without a file are skipped.
   std::string candidateDir;
   double paperRefresh = 0, paperMaxMsePx = 0, paperGain = 0;  ///< optional reference values
   bool hasPaperValues = false;

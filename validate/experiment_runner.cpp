@@ -1,12 +1,10 @@
-#include <warpcheck/validate/experiment_runner.h>
-
 #include <fmt/format.h>
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/validate/experiment_runner.h>
 
 #include <chrono>
 #include <cmath>
-
-#include <warpcheck/flow/camera_path.h>
-#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 

@@ -1,13 +1,13 @@
 #pragma once
 /// Runs a whole experiment (every sequence of an experiment file) and writes its results:
 /// the library side of `warpcheck run` and `warpcheck paper`.
-#include <functional>
-#include <string>
-#include <vector>
-
 #include <warpcheck/validate/experiment.h>
 #include <warpcheck/validate/run_metadata.h>
 #include <warpcheck/validate/sequence.h>
+
+#include <functional>
+#include <string>
+#include <vector>
 
 namespace warpcheck {
 

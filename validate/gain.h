@@ -1,12 +1,12 @@
 #pragma once
-/// Computational gain of the linearized flow over the depth-image warp (DESIGN.md §4),
+/// Computational gain of the linearized flow over the depth-image warp (docs/design.md §4),
 /// each reported by name:
 /// - `ops_model`: the paper's §3.4 operation counts (multiplications and divisions counted
 ///   alike, as are additions and subtractions);
 /// - `measured`: wall-clock of the warp evaluations over the sequence, depth-image warp per
 ///   frame vs linearized flow (setup at each refresh + incremental evaluation);
 /// - `measured_vs_incremental_di`: the same against the incremental depth-image warp, the
-///   honest strong baseline (DESIGN.md §3).
+///   honest strong baseline (docs/design.md §3).
 #include <array>
 #include <vector>
 
@@ -22,7 +22,7 @@ struct OpsModel {
 /// One base frame and the frames warped from it.
 struct IntervalOps {
   int warpedFrames = 0;               ///< frames displayed by warping (base+1 … next base−1)
-  std::array<bool, 6> active{};       ///< DOFs with non-zero motion (DESIGN.md §3 order)
+  std::array<bool, 6> active{};       ///< DOFs with non-zero motion (docs/design.md §3 order)
   std::array<bool, 6> accelerated{};  ///< DOFs whose per-frame step changes
 };
 

@@ -49,7 +49,7 @@ void validateInputs(const FlowField& truth, const FlowField& estimate,
   requireSize(estimate.u.size(), n, "estimate.u");
   requireSize(estimate.v.size(), n, "estimate.v");
   requireSize(baseDepth.size(), n, "baseDepth");
-  requireSize(mask.size(), n, "mask (PixelClass per pixel, DESIGN.md §5)");
+  requireSize(mask.size(), n, "mask (PixelClass per pixel, docs/design.md §5)");
 }
 
 void countClass(MaskCounts& counts, PixelClass cls) {
@@ -86,7 +86,7 @@ void addError(detail::SetPartial& p, double epe, bool flOutlier, double angle, l
   }
 }
 
-/// One row: classify each pixel (DESIGN.md §4 sets), compute EPE and angle, write the EPE of
+/// One row: classify each pixel (docs/design.md §4 sets), compute EPE and angle, write the EPE of
 /// counted pixels into `epe` (NaN otherwise), accumulate this row's partial sums.
 detail::RowPartial processRow(int j, const FlowField& truth, const FlowField& estimate,
                               std::span<const float> baseDepth, std::span<const uint8_t> mask,
@@ -102,7 +102,7 @@ detail::RowPartial processRow(int j, const FlowField& truth, const FlowField& es
     }
     const auto cls = PixelClass(raw);
     countClass(row.counts, cls);
-    // `all`: finite base depth, in front of camera k; sky is excluded (no depth, DESIGN.md §4).
+    // `all`: finite base depth, in front of camera k; sky is excluded (no depth, docs/design.md §4).
     const bool inAll = std::isfinite(baseDepth[idx]) && cls != PixelClass::Behind &&
                        cls != PixelClass::Sky;
     if (!inAll) continue;
@@ -166,7 +166,7 @@ size_t nearestRankIndex(int percent, size_t n) {
 /// p50/p95/p99 by nth_element: after selecting rank k95 every element before it is ≤ it and
 /// every element after it ≥ it, so p99 is searched in the short upper tail and p50 in the
 /// prefix (≈ 2 N work instead of 3 N). The selected values are order statistics, hence the same
-/// whatever the algorithm's internal order (DESIGN.md §8).
+/// whatever the algorithm's internal order (docs/design.md §8).
 void fillPercentiles(std::vector<double>& values, FlowStats& stats) {
   const size_t n = values.size();
   if (n == 0) return;
@@ -256,7 +256,7 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
       throw InputError("", "mask at pixel (" + std::to_string(idx % truth.width) + ", " +
                                std::to_string(idx / truth.width) + ")",
                        "value " + std::to_string(int(mask[size_t(idx)])) +
-                           " is not a PixelClass (0 visible .. 4 sky, DESIGN.md §5)");
+                           " is not a PixelClass (0 visible .. 4 sky, docs/design.md §5)");
     }
     s.allOffset[j] = total.all.count;
     s.nocOffset[j] = total.noc.count;
@@ -357,7 +357,7 @@ double psnrCovered(std::span<const float> imageA, std::span<const float> imageB,
     partials[c] = p;
   });
   Partial total;
-  for (const Partial& p : partials) {  // serial, in chunk order (DESIGN.md §8)
+  for (const Partial& p : partials) {  // serial, in chunk order (docs/design.md §8)
     total.sumSq += p.sumSq;
     total.samples += p.samples;
   }

@@ -1,5 +1,5 @@
 #pragma once
-/// Per-frame flow metrics (DESIGN.md §4) and the CSV column names they go under (DESIGN.md §5).
+/// Per-frame flow metrics (docs/design.md §4) and the CSV column names they go under (docs/design.md §5).
 ///
 /// Definitions, sets and the determinism argument are written out in docs/metrics-notes.md.
 /// In short: endpoint error EPE = |estimate − truth| in pixels per pixel; `all` = finite base
@@ -17,7 +17,7 @@
 
 namespace warpcheck {
 
-/// Statistics of the endpoint errors of one pixel set (DESIGN.md §4). Every `_px` value is in
+/// Statistics of the endpoint errors of one pixel set (docs/design.md §4). Every `_px` value is in
 /// pixels; `_frac` values are shares of `count`. With count == 0 every statistic is NaN and
 /// max_i = max_j = -1.
 struct FlowStats {
@@ -34,7 +34,7 @@ struct FlowStats {
   double aaeDeg = 0;   ///< mean angle between (u,v,1) and (u_gt,v_gt,1) (Barron et al. 1994)
 };
 
-/// Pixels of the frame per mask class (DESIGN.md §5 mask values), over the whole frame.
+/// Pixels of the frame per mask class (docs/design.md §5 mask values), over the whole frame.
 struct MaskCounts {
   size_t visible = 0, occluded = 0, outOfFrame = 0, behind = 0, sky = 0;
 };
@@ -47,7 +47,7 @@ struct FrameMetrics {
 
 namespace detail {
 /// One row's partial sums for one pixel set; rows are reduced serially in row order so the
-/// result does not depend on how TBB splits the rows (DESIGN.md §8).
+/// result does not depend on how TBB splits the rows (docs/design.md §8).
 struct SetPartial {
   size_t count = 0, missing = 0, truthMissing = 0, over05 = 0, over1 = 0, over3 = 0, fl = 0;
   double sum = 0, sumSq = 0, sumAngle = 0, max = 0;
@@ -70,30 +70,30 @@ struct MetricsScratch {
 
 /// Compares `estimate` against `truth` at the base frame. The pixel classes come from
 /// `truth.mask` (required: one PixelClass per pixel). `baseDepth` is the base frame's depth Z
-/// (DESIGN.md §2), one value per pixel; a non-finite depth takes the pixel out of both sets.
+/// (docs/design.md §2), one value per pixel; a non-finite depth takes the pixel out of both sets.
 /// Throws InputError when sizes disagree, the mask is missing or holds a value outside 0..4.
 FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
                           std::span<const float> baseDepth);
 
 /// As above with the pixel classes given explicitly — for comparisons whose reference is not
-/// the ground truth (`linearization` = depth-image warp vs linearized flow, DESIGN.md §4) and
+/// the ground truth (`linearization` = depth-image warp vs linearized flow, docs/design.md §4) and
 /// therefore carries no visibility; pass the ground truth's mask.
 FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
                           std::span<const float> baseDepth, std::span<const uint8_t> mask,
                           MetricsScratch& scratch);
 
-/// The statistic names of the CSV contract, in column order (DESIGN.md §5).
+/// The statistic names of the CSV contract, in column order (docs/design.md §5).
 inline constexpr std::string_view kStatNames[] = {
     "mean_px",   "rms_px",      "max_px",     "p50_px",     "p95_px",  "p99_px",
     "over05_frac", "over1_frac", "over3_frac", "fl_frac",    "aae_deg"};
 
-/// The pixel-set names of the CSV contract (DESIGN.md §5).
+/// The pixel-set names of the CSV contract (docs/design.md §5).
 inline constexpr std::string_view kSetNames[] = {"all", "noc"};
 
 /// (name, value) for each statistic of `stats`, in kStatNames order.
 std::vector<std::pair<std::string, double>> statColumns(const FlowStats& stats);
 
-/// The CSV column `<comparison>_<set>_<stat>`, e.g. `total_noc_mean_px` (DESIGN.md §5).
+/// The CSV column `<comparison>_<set>_<stat>`, e.g. `total_noc_mean_px` (docs/design.md §5).
 std::string columnName(std::string_view comparison, std::string_view set, std::string_view stat);
 
 /// All 22 columns of one comparison: the `all` set's statistics, then the `noc` set's, each

@@ -1,6 +1,6 @@
 #pragma once
 /// Closed-loop refresh control predicts the mean error of the next frame without ground truth
-/// (DESIGN.md §4): from the base depth, the linearization point p0 and the commanded motion p
+/// (docs/design.md §4): from the base depth, the linearization point p0 and the commanded motion p
 /// of that frame only. Two predictors, both evaluated on a sparse pixel sample (every
 /// `stride`-th pixel in x and y, offset stride/2, finite depth only — the `all` set less the
 /// pixels the sample skips):

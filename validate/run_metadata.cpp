@@ -1,10 +1,10 @@
 #include <fmt/format.h>
 #include <sys/utsname.h>
+#include <warpcheck/validate/run_metadata.h>
 
 #include <array>
 #include <cstdio>
 #include <ctime>
-#include <warpcheck/validate/run_metadata.h>
 
 namespace warpcheck {
 

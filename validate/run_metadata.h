@@ -1,5 +1,5 @@
 #pragma once
-/// Who ran what, where and when: the metadata written beside every result (DESIGN.md §2:
+/// Who ran what, where and when: the metadata written beside every result (docs/design.md §2:
 /// conventions in every output). Collected by the engine, written by validate/report.
 #include <string>
 

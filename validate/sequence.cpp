@@ -117,7 +117,7 @@ class SequenceRunner {
   }
 
   /// Ray traces frame k as a new base; the linearization point is the commanded motion at half
-  /// the expected interval (paper §4.1; DESIGN.md §3).
+  /// the expected interval (paper §4.1; docs/design.md §3).
   void startBase(int k, double expected) {
     base_ = BaseState{};
     base_.frame = k;

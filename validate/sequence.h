@@ -1,5 +1,5 @@
 #pragma once
-/// Runs one camera path as a sequence of base frames and warped frames (DESIGN.md §4): ray
+/// Runs one camera path as a sequence of base frames and warped frames (docs/design.md §4): ray
 /// traces each base frame, warps it to every following frame with every model, measures each
 /// comparison against the exact ground truth, and decides refreshes open or closed loop.
 #include <array>
@@ -18,7 +18,7 @@ namespace warpcheck {
 class Scene;
 struct CameraPath;
 
-/// The comparisons of DESIGN.md §4/§5, in CSV column order.
+/// The comparisons of docs/design.md §4/§5, in CSV column order.
 enum Comparison : int {
   kSmallRotation = 0,  ///< ground truth vs depth-image warp
   kLinearization,      ///< depth-image warp vs linearized flow

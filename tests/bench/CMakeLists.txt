@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-# Benchmarks are built, not run by ctest (speed is never asserted in a test, DESIGN.md §7).
+# Benchmarks are built, not run by ctest (speed is never asserted in a test, docs/design.md §7).
 foreach(b bench_render bench_flow)
   add_executable(${b} ${b}.cpp)
   target_link_libraries(${b} PRIVATE warpcheck::flow benchmark::benchmark warpcheck_warnings)

@@ -1,4 +1,4 @@
-// Flow-model throughput beside a streaming copy of the same bytes (DESIGN.md §7): ns/pixel and
+// Flow-model throughput beside a streaming copy of the same bytes (docs/design.md §7): ns/pixel and
 // bytes/pixel for ground truth (with and without occlusion rays), the depth-image warp (per
 // frame and incremental), the linearized flow (setup, evaluation, incremental) and splatting,
 // at 320x240 and 1920x1080, on the depth of a real render of scenes/hills.json.
@@ -44,7 +44,7 @@ constexpr int kRowGrain = 8;  // the models' TBB grain, so the copy has the same
 constexpr int kRefreshFrames = 30;  // incremental models restart after this many frames
 
 /// One frame of a helicopter at ~30 m/s and 30 fps, banking gently: ego-motion 1 m forward and
-/// a little sideways/up, with small rotations; p is the point motion (DESIGN.md §3).
+/// a little sideways/up, with small rotations; p is the point motion (docs/design.md §3).
 Motion benchMotion() {
   return Motion(std::array<double, 6>{0.05, 0.02, -1.0, 0.002, 0.004, 0.001});
 }

@@ -1,4 +1,4 @@
-// Ray tracing benchmarks (DESIGN.md §7), not run by ctest:
+// Ray tracing benchmarks (docs/design.md §7), not run by ctest:
 //  - depth-only and full render() of scenes/hills.json at 320x240 and 1920x1080, in rays/s,
 //    beside a bare Embree rtcIntersect16 loop over the same committed scene with the same
 //    camera, packets and TBB tiling that writes nothing but depth (goal: depth-only >= 0.9x);

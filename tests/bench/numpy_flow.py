@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Depth + pose ground-truth flow the way users write it today: vectorised numpy (DESIGN.md §7).
+"""Depth + pose ground-truth flow the way users write it today: vectorised numpy (docs/design.md §7).
 
 Computes the exact reprojection flow with masks (sky, behind, out of frame; no occlusion) for
 the depth images that `bench_flow --dump-depth DIR` writes, checks the result against
@@ -9,9 +9,9 @@ ns/pixel. Usage:
     bench_flow --dump-depth /tmp/wcflow
     python3 tests/bench/numpy_flow.py /tmp/wcflow [--repeats 7]
 
-Maths (DESIGN.md §3): u = i + 0.5, x = u - cx; P_b = (x Z/fx, y Z/fy, Z); P_k = R P_b + t;
+Maths (docs/design.md §3): u = i + 0.5, x = u - cx; P_b = (x Z/fx, y Z/fy, Z); P_k = R P_b + t;
 (u_k, v_k) = (fx X_k/Z_k + cx, fy Y_k/Z_k + cy); flow = target - source. Sky (Z = inf) rotates
-the direction only. Mask values: 0 visible, 2 out of frame, 3 behind, 4 sky (DESIGN.md §5).
+the direction only. Mask values: 0 visible, 2 out of frame, 3 behind, 4 sky (docs/design.md §5).
 """
 import argparse
 import json

@@ -1,9 +1,11 @@
-// End-to-end tests of `warpcheck render` (DESIGN.md §6, §8): a table of broken scene and camera
-// files must each exit with code 2, name the file and the key on stderr and leave no output
+// End-to-end tests of `warpcheck render` (docs/design.md §6, §8): a table of broken scene and
+// camera files must each exit with code 2, name the file and the key on stderr and leave no output
 // file; good renders produce frame EXRs that readFrameExr accepts.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/image_io.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,8 +16,6 @@
 #include <vector>
 
 #include "test_files.h"
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/image_io.h>
 
 namespace warpcheck {
 namespace {
@@ -259,7 +259,7 @@ TEST_F(CliRenderTest, DepthOnlyRenderAndThreadCountGiveIdenticalDepth) {
   const Frame b = readFrameExr(path("out2.exr"));
   EXPECT_TRUE(a.rgb.empty());
   EXPECT_TRUE(a.normal.empty());
-  EXPECT_EQ(a.depth, b.depth);  // bit-identical across thread counts (DESIGN.md §8)
+  EXPECT_EQ(a.depth, b.depth);  // bit-identical across thread counts (docs/design.md §8)
   EXPECT_EQ(a.geomId, b.geomId);
 }
 

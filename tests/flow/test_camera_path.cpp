@@ -87,7 +87,7 @@ TEST(CameraPath, BodyRotationsMatchHeadingPitchRoll) {
 
 TEST(CameraPath, EgoMotionMapsToOppositePointMotion) {
   // Small motion: each ego DOF shows up in the same point-motion parameter with the opposite
-  // sign (DESIGN.md §3), to first order.
+  // sign (docs/design.md §3), to first order.
   const char* keys[6] = {"tx_m_s", "ty_m_s", "tz_m_s", "rx_rad_s", "ry_rad_s", "rz_rad_s"};
   for (int d = 0; d < 6; ++d) {
     json j = basePath();

@@ -1,4 +1,4 @@
-// Dataset export (flow/dataset.h, DESIGN.md §5 "Dataset directory", §8): a tiny dataset written
+// Dataset export (flow/dataset.h, docs/design.md §5 "Dataset directory", §8): a tiny dataset written
 // by exportDataset is read back through real files — the index against the path it came from,
 // every frame and flow file against a fresh computation of the same thing (bit-exact), the
 // interop files against the EXR ground truth — and the index reader and the CLI reject bad
@@ -276,7 +276,7 @@ TEST_F(DatasetTest, PairsAreTheOpenLoopListWithMotionFromThePoses) {
     EXPECT_EQ(pair.at("flo"), datasetFlowStem(b, k) + ".flo");
     EXPECT_EQ(pair.at("kitti"), datasetFlowStem(b, k) + ".png");
   }
-  // The path flies forward: Tz < 0 in the point motion (DESIGN.md §3).
+  // The path flies forward: Tz < 0 in the point motion (docs/design.md §3).
   EXPECT_LT(pairs[0].at("p")[2].get<double>(), 0.0);
 }
 
@@ -513,7 +513,7 @@ TEST_F(DatasetTest, CliWritesTheSameDatasetOnOneThread) {
                              *root_);
   ASSERT_EQ(r.exitCode, 0) << r.err;
   EXPECT_NE(r.out.find("dataset.json"), std::string::npos) << r.out;
-  // Same inputs, different thread count: the same bytes (DESIGN.md §8).
+  // Same inputs, different thread count: the same bytes (docs/design.md §8).
   EXPECT_EQ(readText((out / "dataset.json").string()), readText(datasetDir() + "/dataset.json"));
   for (const std::string name : {"flow/000003-000005.exr", "flow/000000-000002.flo",
                                  "flow/000003-000004.png", "frames/000004.exr"}) {

@@ -1,4 +1,4 @@
-// Flow file I/O (DESIGN.md §5, §8): round trips of every format through real files, unknown-flow
+// Flow file I/O (docs/design.md §5, §8): round trips of every format through real files, unknown-flow
 // handling, the flow EXR contract, and malformed headers rejected with an InputError naming the
 // file — before any large allocation (checked with a counting global operator new).
 #include <ImfChannelList.h>

@@ -1,4 +1,4 @@
-// Depth-image warp and linearized flow (DESIGN.md §3): closed forms, the analytic scale
+// Depth-image warp and linearized flow (docs/design.md §3): closed forms, the analytic scale
 // factors against finite differences, the error orders of both approximations, the
 // incremental forms against the general ones, and input checks.
 #include <gtest/gtest.h>
@@ -75,7 +75,7 @@ glm::dvec2 pointFlow(double x, double y, double Z, double f, const Motion& p) {
   return depthImageWarpPoint(x, y, Z, f, p) - glm::dvec2(x, y);
 }
 
-/// Exact rigid motion of the pixel's 3D point (DESIGN.md §3 ground truth), image-plane.
+/// Exact rigid motion of the pixel's 3D point (docs/design.md §3 ground truth), image-plane.
 /// Sky (Z = +inf): rotate the direction (x/f, y/f, 1) only.
 glm::dvec2 exactWarpPoint(double x, double y, double Z, double f, const Motion& p) {
   const bool sky = std::isinf(Z);
@@ -194,7 +194,7 @@ TEST(LinearizedFlow, ScaleFactorsEqualFiniteDifferences) {
 
 TEST(LinearizedFlow, PaperErrataOfEq10) {
   // The value the paper prints as Δ_yΩx (f B x / C²) is ∂y'/∂Ωy, and its "Δ_xΩy"
-  // (−(f²/C + f B y/C²)) is ∂y'/∂Ωx (DESIGN.md §3).
+  // (−(f²/C + f B y/C²)) is ∂y'/∂Ωx (docs/design.md §3).
   const double x = 50, y = -30, Z = 120, f = 277;
   const Motion p0(glm::dvec3(0.2, 0.1, -1.0), glm::dvec3(0.01, 0.02, -0.01));
   const std::array<double, 12> J = scaleFactors(x, y, Z, f, p0);
@@ -205,7 +205,7 @@ TEST(LinearizedFlow, PaperErrataOfEq10) {
 }
 
 TEST(LinearizedFlow, LinearDofsHaveNoLinearizationError) {
-  // Tx, Ty and Ωz alone enter the depth-image warp linearly (DESIGN.md §3): the linearized
+  // Tx, Ty and Ωz alone enter the depth-image warp linearly (docs/design.md §3): the linearized
   // flow equals it for any offset from p0. Depths from 50 m keep the flows of 80 frames below
   // ~130 px, where float rounding (ulp ≤ 1.5e-5 px) stays below kFloatTol.
   const Intrinsics in = testIntrinsics();

@@ -1,4 +1,4 @@
-// Ground-truth flow (DESIGN.md §3 "Ground truth"): closed forms for translation of a plane and
+// Ground-truth flow (docs/design.md §3 "Ground truth"): closed forms for translation of a plane and
 // rotation of sky, the Behind / OutOfFrame / Sky classes, determinism, input checks.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -84,7 +84,7 @@ TEST(GroundTruth, AxialTranslationOfPlaneMatchesClosedForm) {
 
 TEST(GroundTruth, EqualsDepthImageWarpForPureTranslation) {
   // Without rotation the small-rotation operator is exact (paper eq. 4 with Ω = 0 is the true
-  // reprojection), so GT and DI may differ only by the DI's float rounding (DESIGN.md §3).
+  // reprojection), so GT and DI may differ only by the DI's float rounding (docs/design.md §3).
   const Intrinsics intr = Intrinsics::fromHfov(96, 64, 60.0);
   std::vector<float> depth(size_t(intr.pixelCount()));
   for (size_t k = 0; k < depth.size(); ++k) {
@@ -344,7 +344,7 @@ TEST(GroundTruth, TargetAtMinusZeroCountsAsInFrameUnderEveryKernel) {
 }
 
 /// The exact flow and class of one pixel, written independently of the kernels: glm's double
-/// matrix product and Camera::project, the sky as a rotated direction (DESIGN.md §3).
+/// matrix product and Camera::project, the sky as a rotated direction (docs/design.md §3).
 struct ReferencePixel {
   double u, v;  // NaN when behind
   PixelClass cls;

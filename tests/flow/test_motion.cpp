@@ -1,4 +1,4 @@
-// Motion parameters and the SO(3)/SE(3) maps (DESIGN.md §3): closed forms, an independent
+// Motion parameters and the SO(3)/SE(3) maps (docs/design.md §3): closed forms, an independent
 // matrix-exponential series, and round trips at random angles, near 0 and near π.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Splatting (DESIGN.md §3 "Splatting"): exact shifts, z-test, sky, determinism across thread
+// Splatting (docs/design.md §3 "Splatting"): exact shifts, z-test, sky, determinism across thread
 // counts, the 2x2 footprint, holes and input checks.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>

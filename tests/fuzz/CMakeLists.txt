@@ -1,4 +1,4 @@
-# libFuzzer targets for the parsers we own (DESIGN.md §8). Built only with
+# libFuzzer targets for the parsers we own (docs/design.md §8). Built only with
 # -DWARPCHECK_BUILD_FUZZ=ON and clang: `cmake --preset fuzz && cmake --build --preset fuzz`.
 # Run e.g. `build/fuzz/tests/fuzz/fuzz_flo -max_total_time=60 tests/fuzz/corpus/fuzz_flo`
 # (copy the corpus first if new inputs should not land in the repo; see docs/flow-io-notes.md).

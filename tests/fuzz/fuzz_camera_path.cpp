@@ -1,4 +1,4 @@
-// libFuzzer target: the bytes as JSON text through warpcheck::parseCameraPath (DESIGN.md §8).
+// libFuzzer target: the bytes as JSON text through warpcheck::parseCameraPath (docs/design.md §8).
 // Invalid JSON is skipped (nlohmann's parser is not ours); a valid JSON document must either
 // parse into a camera path or be rejected with an InputError. Anything else is a finding, and
 // so is a parsed path that breaks its own contract: one finite rigid pose per frame, within

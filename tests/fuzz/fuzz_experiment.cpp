@@ -1,4 +1,4 @@
-// libFuzzer target: the bytes as JSON text through warpcheck::parseExperiment (DESIGN.md §8).
+// libFuzzer target: the bytes as JSON text through warpcheck::parseExperiment (docs/design.md §8).
 // Invalid JSON is skipped (nlohmann's parser is not ours); a valid JSON document must either
 // parse into an experiment or be rejected with an InputError. Anything else is a finding, and
 // so is a parsed experiment outside the ranges the parser enforces. The document is treated

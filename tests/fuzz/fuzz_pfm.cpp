@@ -1,4 +1,4 @@
-// libFuzzer target: parsePfm on arbitrary bytes (DESIGN.md §8). See fuzz_check.h for the checks.
+// libFuzzer target: parsePfm on arbitrary bytes (docs/design.md §8). See fuzz_check.h for the checks.
 #include <warpcheck/flow/flow_io.h>
 #include "fuzz_check.h"
 

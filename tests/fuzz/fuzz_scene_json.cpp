@@ -1,4 +1,4 @@
-// libFuzzer target: the bytes as JSON text through warpcheck::parseSceneDesc (DESIGN.md §8).
+// libFuzzer target: the bytes as JSON text through warpcheck::parseSceneDesc (docs/design.md §8).
 // Invalid JSON is skipped (nlohmann's parser is not ours); a valid JSON document must either
 // parse into a scene or be rejected with an InputError. Anything else is a finding.
 #include <nlohmann/json.hpp>

@@ -1,4 +1,4 @@
-// Camera conventions (DESIGN.md §2): OpenCV axes, heading/pitch/roll, intrinsics from FOV or
+// Camera conventions (docs/design.md §2): OpenCV axes, heading/pitch/roll, intrinsics from FOV or
 // focal, and strict parsing of camera JSON.
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-// Round trips of frame EXRs through real files (DESIGN.md §5) and rejection of corrupt ones
-// (DESIGN.md §8); the PNG preview is opened with OpenImageIO.
+// Round trips of frame EXRs through real files (docs/design.md §5) and rejection of corrupt ones
+// (docs/design.md §8); the PNG preview is opened with OpenImageIO.
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 

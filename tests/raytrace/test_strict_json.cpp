@@ -1,4 +1,4 @@
-// Every rule of the strict JSON reader (DESIGN.md §8): unknown keys, wrong types, non-finite
+// Every rule of the strict JSON reader (docs/design.md §8): unknown keys, wrong types, non-finite
 // and out-of-range numbers, integers, seeds, choices and arrays, each an InputError naming the
 // file and the JSON path.
 #include <gtest/gtest.h>

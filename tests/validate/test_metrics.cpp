@@ -1,4 +1,4 @@
-// Per-frame metrics (DESIGN.md §4): hand-computed small fields, the published Fl and AAE
+// Per-frame metrics (docs/design.md §4): hand-computed small fields, the published Fl and AAE
 // definitions, set selection by mask and depth, missing values, thread-count determinism, PSNR.
 #include <warpcheck/validate/metrics.h>
 

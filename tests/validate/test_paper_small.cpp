@@ -151,7 +151,7 @@ TEST_F(PaperSmall, FramesCsvCarriesMaskCountsAndWhereTheMaxIs) {
     EXPECT_NE(it, header.end()) << name;
     return size_t(it - header.begin());
   };
-  // Contract prefix (DESIGN.md §5).
+  // Contract prefix (docs/design.md §5).
   ASSERT_GE(header.size(), 4u);
   EXPECT_EQ(header[0], "sequence");
   EXPECT_EQ(header[3], "refreshed");

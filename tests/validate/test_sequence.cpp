@@ -1,4 +1,4 @@
-// Sequences, refresh control, predictors and gains (issue 4; DESIGN.md §3–§4), on the default
+// Sequences, refresh control, predictors and gains (issue 4; docs/design.md §3–§4), on the default
 // scene at reduced resolution so the suite stays fast.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -23,7 +23,7 @@
 namespace warpcheck {
 namespace {
 
-/// The sample predictor's documented worst error on the Full flyby (README, docs): measured
+/// The sample predictor's documented worst error on the Full flyby (docs/results.md, docs/validate-notes.md): measured
 /// 0.037 px at 320x240 with stride 4; 0.05 px leaves room for the other resolutions used here.
 constexpr double kPredictorErrorPx = 0.05;
 /// Float evaluation of the models: errors of exactly linear motions stay below this.

@@ -1,13 +1,12 @@
 #include "cli_common.h"
 
 #include <fmt/format.h>
-
-#include <cstdio>
-#include <filesystem>
-
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/file_extension.h>
 #include <warpcheck/raytrace/input_error.h>
+
+#include <cstdio>
+#include <filesystem>
 
 namespace warpcheck::cli {
 

@@ -1,5 +1,6 @@
 #pragma once
-/// Helpers shared by the `warpcheck` subcommands (validate/cli/cli_<name>.{h,cpp}, DESIGN.md §6).
+/// Helpers shared by the `warpcheck` subcommands (validate/cli/cli_<name>.{h,cpp}, docs/design.md
+/// §6).
 ///
 /// Adding a subcommand: write validate/cli/cli_<name>.{h,cpp} exposing
 /// `void add<Name>Command(CLI::App& app)` that creates the subcommand, binds its options into a
@@ -16,7 +17,7 @@ namespace warpcheck::cli {
 /// usage error caught before any work starts.
 void requireExtension(const std::string& path, std::string_view extension, const char* flag);
 
-/// Output check before work starts (DESIGN.md §8): right extension and a writable directory.
+/// Output check before work starts (docs/design.md §8): right extension and a writable directory.
 void checkOutput(const std::string& path, std::string_view extension, const char* flag);
 
 /// Throws InputError if two output options name the same file.

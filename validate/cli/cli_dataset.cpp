@@ -1,18 +1,18 @@
 #include "cli_dataset.h"
 
 #include <fmt/format.h>
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/flow/dataset.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/scene.h>
 
 #include <CLI/CLI.hpp>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include <warpcheck/flow/camera_path.h>
 #include "cli_common.h"
-#include <warpcheck/flow/dataset.h>
-#include <warpcheck/raytrace/input_error.h>
 #include "progress.h"
-#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 
@@ -44,7 +44,7 @@ std::vector<std::string> splitModels(const std::string& list) {
 }
 
 void runDataset(const DatasetArgs& args) {
-  // Validate everything before the expensive work (DESIGN.md §8): options and the output
+  // Validate everything before the expensive work (docs/design.md §8): options and the output
   // location first (cheap, nothing created), then the scene (building it takes seconds) and
   // the path (its altitudes above ground need the scene's terrain).
   DatasetOptions options;

@@ -1,16 +1,17 @@
 #include "cli_render.h"
 
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <memory>
 #include <string>
 
-#include <warpcheck/raytrace/camera.h>
 #include "cli_common.h"
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/image_io.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
 
 namespace warpcheck {
 
@@ -23,7 +24,7 @@ struct RenderArgs {
 };
 
 void runRender(const RenderArgs& args) {
-  // Validate every input before the expensive work (DESIGN.md §8): outputs first (cheap),
+  // Validate every input before the expensive work (docs/design.md §8): outputs first (cheap),
   // then the camera, then the scene (parsing and building it reads the heightmap).
   cli::checkOutput(args.out, ".exr", "--out");
   if (!args.preview.empty()) {

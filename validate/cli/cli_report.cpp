@@ -1,5 +1,8 @@
 #include "cli_report.h"
 
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/report.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <memory>
@@ -7,8 +10,6 @@
 #include <vector>
 
 #include "cli_common.h"
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/validate/report/report.h>
 
 namespace warpcheck {
 
@@ -19,7 +20,7 @@ struct ReportArgs {
 };
 
 void runReport(const ReportArgs& args) {
-  // Check every directory before writing any report (DESIGN.md §8: validate before work).
+  // Check every directory before writing any report (docs/design.md §8: validate before work).
   for (const std::string& dir : args.dirs) {
     if (!std::filesystem::is_regular_file(dir + "/results.json")) {
       throw InputError(dir, "DIR",

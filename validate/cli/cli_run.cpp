@@ -1,16 +1,16 @@
 #include "cli_run.h"
 
 #include <fmt/format.h>
-
-#include <CLI/CLI.hpp>
-#include <filesystem>
-#include <iostream>
-#include <memory>
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/validate/experiment_runner.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/results_writer.h>
 #include <warpcheck/validate/report/table3_columns.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <memory>
 
 #include "cli_common.h"
 #include "progress.h"
@@ -51,9 +51,8 @@ void checkOutputDir(const std::string& dir) {
 
 ExperimentOutcome runWithProgressLine(const ExperimentConfig& config, const std::string& command) {
   ProgressLine progress(config.name);
-  ExperimentOutcome outcome =
-      runExperiment(config, command, [&progress](const std::string& label, long long done,
-                                                 long long total) {
+  ExperimentOutcome outcome = runExperiment(
+      config, command, [&progress](const std::string& label, long long done, long long total) {
         progress.setLabel(label);
         progress.setTotal(total);
         progress.update(done);

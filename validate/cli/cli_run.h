@@ -3,7 +3,7 @@ namespace CLI {
 class App;
 }
 namespace warpcheck {
-/// `warpcheck run EXP.json --out DIR`: runs an experiment file (DESIGN.md §4).
+/// `warpcheck run EXP.json --out DIR`: runs an experiment file (docs/design.md §4).
 void addRunCommand(CLI::App& app);
 /// `warpcheck paper [--out DIR]`: the paper's Table 3 reproduction — the main job.
 void addPaperCommand(CLI::App& app);

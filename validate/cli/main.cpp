@@ -1,8 +1,9 @@
-// The `warpcheck` executable (DESIGN.md §6): parses arguments, calls the libraries, and maps
+// The `warpcheck` executable (docs/design.md §6): parses arguments, calls the libraries, and maps
 // errors to exit codes: 0 ok, 2 bad input or usage, 3 runtime failure. Each subcommand lives in
 // validate/cli/cli_<name>.{h,cpp} (see cli_common.h); adding one is one line below.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
+#include <warpcheck/raytrace/input_error.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -13,14 +14,13 @@
 #include "cli_render.h"
 #include "cli_report.h"
 #include "cli_run.h"
-#include <warpcheck/raytrace/input_error.h>
 
 namespace {
 
 constexpr int kExitInput = 2;
 constexpr int kExitRuntime = 3;
 
-/// One line per error (DESIGN.md §6): library messages (e.g. OpenImageIO's) may hold newlines.
+/// One line per error (docs/design.md §6): library messages (e.g. OpenImageIO's) may hold newlines.
 void printError(std::string message) {
   for (size_t at = message.find('\n'); at != std::string::npos; at = message.find('\n', at)) {
     message.replace(at, 1, "; ");

@@ -1,7 +1,7 @@
 #pragma once
 /// A one-line progress display for long commands (paper, run, dataset): items done,
 /// rate and ETA, redrawn on stderr at most a few times per second — only when stderr is a
-/// terminal, so pipes and CI logs stay clean (DESIGN.md §6).
+/// terminal, so pipes and CI logs stay clean (docs/design.md §6).
 #include <chrono>
 #include <string>
 

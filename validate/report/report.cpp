@@ -1,16 +1,15 @@
-#include <warpcheck/validate/report/report.h>
-
 #include <fmt/format.h>
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/number_text.h>
+#include <warpcheck/validate/report/report.h>
+#include <warpcheck/validate/report/report_pages.h>
 
 #include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/validate/report/number_text.h>
-#include <warpcheck/validate/report/report_pages.h>
 
 namespace warpcheck {
 
@@ -177,10 +176,10 @@ void writeReport(const std::string& resultsDirIn) {
   const DataCopies data{copyData(resultsDir, reportDir, "frames.csv"),
                         copyData(resultsDir, reportDir, "table3.csv")};
 
-  writeFileAtomically(reportDir + "/summary.md",
-                      summaryMarkdown(results, resultsDir, outs, data));
+  writeFileAtomically(reportDir + "/summary.md", summaryMarkdown(results, resultsDir, outs, data));
   // Last: the index only appears once everything it references is complete.
-  writeFileAtomically(reportDir + "/index.html", indexHtml(results, resultsDir, outs, charts, data));
+  writeFileAtomically(reportDir + "/index.html",
+                      indexHtml(results, resultsDir, outs, charts, data));
 }
 
 }  // namespace warpcheck

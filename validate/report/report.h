@@ -1,6 +1,6 @@
 #pragma once
 /// The report a person reads: turns a results directory (results.json, frames.csv,
-/// table3.csv and sequences/<name>/worst_frame.exr, DESIGN.md §5) into DIR/report/:
+/// table3.csv and sequences/<name>/worst_frame.exr, docs/design.md §5) into DIR/report/:
 ///
 ///   index.html      self-contained (inline SVG and CSS, PNGs beside it, no script, no network),
 ///                   well-formed XHTML-parsable markup: run metadata, Table 3 with the paper's
@@ -13,7 +13,7 @@
 ///   images/*.png    colour-wheel legend; images/<sequence>/*.png per sequence
 ///   data/*          copies of results.json, frames.csv and table3.csv
 ///
-/// Files are written atomically (DESIGN.md §8), index.html last, so an index never points at a
+/// Files are written atomically (docs/design.md §8), index.html last, so an index never points at a
 /// file that is not complete. docs/report-notes.md describes every element.
 #include <string>
 

@@ -1,5 +1,4 @@
 #include <fmt/format.h>
-
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report_pages.h>
 
@@ -27,8 +26,7 @@ std::vector<double> perSequence(const ResultsData& r, Fn fn) {
   return v;
 }
 
-svg::BarSeries paperSeries(const ResultsData& r, std::string key,
-                           double PaperValues::*field) {
+svg::BarSeries paperSeries(const ResultsData& r, std::string key, double PaperValues::*field) {
   return {std::move(key), "paper (Table 3)",
           perSequence(r, [&](const SequenceData& s) { return s.paper ? (*s.paper).*field : NAN; }),
           "#FFFFFF", oi::kBlack};
@@ -98,8 +96,7 @@ svg::BarChart errorChart(const ResultsData& r) {
       {"linearization", "linearization part",
        perSequence(r, [](const SequenceData& s) { return s.maxMean("linearization"); }),
        oi::kBluishGreen});
-  if (r.anyPaperValues())
-    c.series.push_back(paperSeries(r, "paper", &PaperValues::maxMsePx));
+  if (r.anyPaperValues()) c.series.push_back(paperSeries(r, "paper", &PaperValues::maxMsePx));
   return c;
 }
 
@@ -123,6 +120,5 @@ svg::BarChart gainChart(const ResultsData& r) {
   if (r.anyPaperValues()) c.series.push_back(paperSeries(r, "paper", &PaperValues::gain));
   return c;
 }
-
 
 }  // namespace warpcheck::report

@@ -1,5 +1,4 @@
 #include <fmt/format.h>
-
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report_pages.h>
 #include <warpcheck/validate/report/table3_columns.h>
@@ -54,7 +53,9 @@ std::string table3Html(const std::vector<SequenceOutput>& outs) {
   std::vector<Table3Row> rows;
   for (const SequenceOutput& o : outs) rows.push_back(table3Row(*o.data));
   const std::vector<const Table3Column*> shown = shownTable3Columns(rows);
-  const auto paperClass = [](const Table3Column* c) { return c->paper() ? " class=\"paper\"" : ""; };
+  const auto paperClass = [](const Table3Column* c) {
+    return c->paper() ? " class=\"paper\"" : "";
+  };
 
   std::string groups = "<tr><th rowspan=\"2\">sequence</th>", subheadings = "<tr>";
   for (size_t i = 0; i < shown.size();) {
@@ -66,7 +67,8 @@ std::string table3Html(const std::vector<SequenceOutput>& outs) {
     } else {
       groups += fmt::format("<th colspan=\"{}\">{}</th>", end - i, heading);
       for (size_t k = i; k < end; ++k)
-        subheadings += fmt::format("<th{}>{}</th>", paperClass(shown[k]), esc(shown[k]->subheading));
+        subheadings +=
+            fmt::format("<th{}>{}</th>", paperClass(shown[k]), esc(shown[k]->subheading));
     }
     i = end;
   }
@@ -129,8 +131,8 @@ std::string worstFrameHtml(const SequenceOutput& o) {
                     "(results.json total_all_mean_px of this frame: {} px), p99 {} px, max {} px.",
                     shortText(o.error.scaleMaxPx),
                     o.error.clipped ? "; larger errors show in the top colour" : "", o.error.pixels,
-                    pixelText(o.error.meanPx), pixelText(o.resultsTotalMeanPx), pixelText(o.error.p99Px),
-                    pixelText(o.error.maxPx)),
+                    pixelText(o.error.meanPx), pixelText(o.resultsTotalMeanPx),
+                    pixelText(o.error.p99Px), pixelText(o.error.maxPx)),
         "<br/>" + o.colourBarSvg);
     h +=
         imageFigure(o.gtFlowPng, "ground-truth flow, Middlebury colour coding", w, ht,
@@ -158,7 +160,7 @@ std::string worstFrameHtml(const SequenceOutput& o) {
     if (!o.splatPng.empty()) {
       h += imageFigure(o.splatPng, "splatted image", w, ht,
                        "The base image splatted by the linearized flow (nearest pixel, z-test; "
-                       "DESIGN.md \u00A73).");
+                       "docs/design.md \u00A73).");
     }
     if (!o.framePng.empty()) {
       h += imageFigure(o.framePng, "ray-traced frame", w, ht,
@@ -263,6 +265,5 @@ std::string indexHtml(const ResultsData& r, const std::string& resultsDir,
   h += "</body>\n</html>\n";
   return h;
 }
-
 
 }  // namespace warpcheck::report

@@ -1,16 +1,14 @@
-#include <warpcheck/validate/report/report_images.h>
-
 #include <fmt/format.h>
+#include <warpcheck/flow/flow_field.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/report_images.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
-
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/flow/flow_field.h>
-#include <warpcheck/raytrace/image_io.h>
-#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck::report {
 

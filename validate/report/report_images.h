@@ -2,7 +2,7 @@
 /// The report's raster images: the per-pixel error heatmap of a sequence's worst
 /// frame, Middlebury colour-wheel flow images and their legend, the base / splatted / ray-traced
 /// images and the hole mask. Read from DIR/sequences/<name>/worst_frame.exr, written as 8-bit
-/// PNGs through OpenImageIO (image_io.h), atomically (DESIGN.md §8).
+/// PNGs through OpenImageIO (image_io.h), atomically (docs/design.md §8).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -25,10 +25,10 @@ Rgb8 viridis(double t);
 /// Optical Flow", IJCV 2011): hue from the direction of (u, v) on a 55-colour wheel
 /// (red–yellow 15, yellow–green 6, green–cyan 4, cyan–blue 11, blue–magenta 13, magenta–red 6),
 /// saturation from |(u, v)| / maxRadius; vectors longer than maxRadius are darkened to 75 %.
-/// Non-finite vectors (unknown flow) are black. +u points right and +v down (DESIGN.md §2).
+/// Non-finite vectors (unknown flow) are black. +u points right and +v down (docs/design.md §2).
 Rgb8 middleburyColour(double u, double v, double maxRadius);
 
-/// The worst frame of a sequence as the engine writes it (float channels; DESIGN.md §5 mask
+/// The worst frame of a sequence as the engine writes it (float channels; docs/design.md §5 mask
 /// classes in `mask`). Absent channels leave their vector empty; every present one has
 /// width × height samples (RGB: interleaved, 3 per pixel).
 struct WorstFrame {

@@ -1,5 +1,4 @@
 #include <fmt/format.h>
-
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report_pages.h>
 #include <warpcheck/validate/report/table3_columns.h>
@@ -78,6 +77,5 @@ std::string summaryMarkdown(const ResultsData& r, const std::string& resultsDir,
   md += fmt::format("\n## Conventions\n\n```\n{}\n```\n", r.conventions);
   return md;
 }
-
 
 }  // namespace warpcheck::report

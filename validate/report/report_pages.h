@@ -2,13 +2,14 @@
 /// The pages of the report (internal to validate/report): what writeReport (report.cpp)
 /// gathers per sequence, and the charts (report_charts.cpp), index.html (report_html.cpp) and
 /// summary.md (report_markdown.cpp) made from it.
+#include <warpcheck/validate/report/report_images.h>
+#include <warpcheck/validate/report/report_results.h>
+#include <warpcheck/validate/report/report_svg.h>
+
 #include <cmath>
 #include <string>
 #include <string_view>
 #include <vector>
-#include <warpcheck/validate/report/report_images.h>
-#include <warpcheck/validate/report/report_results.h>
-#include <warpcheck/validate/report/report_svg.h>
 
 namespace warpcheck::report {
 

@@ -1,12 +1,10 @@
-#include <warpcheck/validate/report/report_results.h>
-
 #include <fmt/format.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/validate/report/report_results.h>
 
 #include <cmath>
 #include <limits>
-
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck::report {
 
@@ -14,7 +12,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Frames per sequence the report accepts; far above any real run, it keeps a corrupt file
-/// from making the plots allocate without bound (DESIGN.md §8).
+/// from making the plots allocate without bound (docs/design.md §8).
 constexpr size_t kMaxFrames = 10'000'000;
 
 /// Reads one JSON object level with paths for messages; unknown keys are ignored on purpose

@@ -1,6 +1,6 @@
 #pragma once
-/// Reading DIR/results.json (the contract written by results_writer.cpp, DESIGN.md §5) back for
-/// the report. The reader is strict about what the report uses — types, array lengths, the
+/// Reading DIR/results.json (the contract written by results_writer.cpp, docs/design.md §5) back
+/// for the report. The reader is strict about what the report uses — types, array lengths, the
 /// format name — and ignores keys it does not use, so newer result files still report. JSON
 /// null (how the writer stores NaN and ±inf) reads as NaN.
 #include <cmath>

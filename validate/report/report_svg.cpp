@@ -1,6 +1,5 @@
-#include <warpcheck/validate/report/report_svg.h>
-
 #include <fmt/format.h>
+#include <warpcheck/validate/report/report_svg.h>
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,10 @@
-#include <warpcheck/validate/report/results_writer.h>
-
 #include <fmt/format.h>
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/validate/report/number_text.h>
+#include <warpcheck/validate/report/results_writer.h>
+#include <warpcheck/validate/report/table3_columns.h>
 
 #include <array>
 #include <cmath>
@@ -8,12 +12,6 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
-
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/validate/report/number_text.h>
-#include <warpcheck/validate/report/table3_columns.h>
 
 namespace warpcheck {
 
@@ -110,7 +108,7 @@ nlohmann::json perFrameArrays(const SequenceResult& seq) {
       a[columnName(kComparisonNames[c], "noc", "max_i")].push_back(m.noc.maxI);
       a[columnName(kComparisonNames[c], "noc", "max_j")].push_back(m.noc.maxJ);
     }
-    // Pixels per mask class of the ground truth (DESIGN.md §5 classes).
+    // Pixels per mask class of the ground truth (docs/design.md §5 classes).
     const MaskCounts& n = r.metrics[kTotal].counts;
     a["count_visible"].push_back(n.visible);
     a["count_occluded"].push_back(n.occluded);
@@ -248,7 +246,8 @@ void writeResults(const std::string& dir, const ExperimentConfig& config,
   std::filesystem::create_directories(dir);
   writeFileAtomically(dir + "/results.json", resultsJson(config, results, meta));
   writeFileAtomically(dir + "/frames.csv", framesCsv(results));
-  if (table3 == Table3File::kWrite) writeFileAtomically(dir + "/table3.csv", report::table3Csv(report::table3Rows(results)));
+  if (table3 == Table3File::kWrite)
+    writeFileAtomically(dir + "/table3.csv", report::table3Csv(report::table3Rows(results)));
   for (const SequenceResult& s : results) writeWorstFrame(dir, s);
 }
 

@@ -1,15 +1,15 @@
 #pragma once
-/// Result files of `warpcheck run` and `warpcheck paper` (DESIGN.md §5, contract):
+/// Result files of `warpcheck run` and `warpcheck paper` (docs/design.md §5, contract):
 /// `results.json` (configuration echo, per-sequence summary, per-frame arrays), `frames.csv`
 /// (one row per sequence and frame: sequence, frame, base_frame, refreshed, then
 /// `<comparison>_<set>_<stat>` for every comparison, set and statistic, then predictions, image
 /// metrics and timings) and, for the paper run, `table3.csv`. All written atomically.
-#include <string>
-#include <vector>
-
 #include <warpcheck/validate/experiment.h>
 #include <warpcheck/validate/run_metadata.h>
 #include <warpcheck/validate/sequence.h>
+
+#include <string>
+#include <vector>
 
 namespace warpcheck {
 

@@ -1,9 +1,9 @@
 #include <fmt/format.h>
+#include <warpcheck/validate/report/number_text.h>
+#include <warpcheck/validate/report/table3_columns.h>
 
 #include <algorithm>
 #include <array>
-#include <warpcheck/validate/report/number_text.h>
-#include <warpcheck/validate/report/table3_columns.h>
 
 namespace warpcheck::report {
 
@@ -55,8 +55,7 @@ const std::array<Table3Column, 11>& columns() {
 /// longest_interval_capped: in table3.csv only; people see it as the "+" of the longest column.
 const Table3Column& cappedColumn() {
   static const Table3Column c{
-      "longest_interval_capped", 12, G::kLongest, S::kCsvOnly, "", "", "",
-      [](const Table3Row& r) {
+      "longest_interval_capped", 12, G::kLongest, S::kCsvOnly, "", "", "", [](const Table3Row& r) {
         return r.longest ? Value(r.longest->cappedBySequenceLength ? 1 : 0) : std::nullopt;
       }};
   return c;
@@ -157,14 +156,15 @@ std::string table3Csv(std::span<const Table3Row> rows) {
   std::vector<const Table3Column*> order;
   for (const Table3Column& c : columns()) order.push_back(&c);
   order.push_back(&cappedColumn());
-  std::sort(order.begin(), order.end(),
-            [](const Table3Column* a, const Table3Column* b) { return a->csvPosition < b->csvPosition; });
+  std::sort(order.begin(), order.end(), [](const Table3Column* a, const Table3Column* b) {
+    return a->csvPosition < b->csvPosition;
+  });
   std::string out = "motion";
-  for (const Table3Column* c : order) out += "," + c->csvName;
+  for (const Table3Column* c : order) out.append(",").append(c->csvName);
   out += "\n";
   for (const Table3Row& row : rows) {
     out += row.motion;
-    for (const Table3Column* c : order) out += "," + csvCell(*c, row);
+    for (const Table3Column* c : order) out.append(",").append(csvCell(*c, row));
     out += "\n";
   }
   return out;
@@ -181,7 +181,8 @@ void printTable3(std::ostream& out, std::span<const Table3Row> rows) {
     widths.push_back(w);
   }
   std::string line = fmt::format("{:<{}}", "motion", motionWidth);
-  for (size_t i = 0; i < shown.size(); ++i) line += fmt::format(" {:>{}}", shown[i]->shortLabel, widths[i]);
+  for (size_t i = 0; i < shown.size(); ++i)
+    line += fmt::format(" {:>{}}", shown[i]->shortLabel, widths[i]);
   out << line << "\n";
   for (const Table3Row& r : rows) {
     line = fmt::format("{:<{}}", r.motion, motionWidth);

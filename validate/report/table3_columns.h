@@ -1,15 +1,16 @@
 #pragma once
 /// The columns of Table 3, defined once and rendered four ways: table3.csv (the contract,
-/// DESIGN.md §5), the terminal summary of `warpcheck run`/`paper`, and the HTML and Markdown
+/// docs/design.md §5), the terminal summary of `warpcheck run`/`paper`, and the HTML and Markdown
 /// reports. A row comes either from the engine's results or from results.json read back, so
 /// every rendering shows the same numbers under the same names.
+#include <warpcheck/validate/report/report_results.h>
+#include <warpcheck/validate/sequence.h>
+
 #include <optional>
 #include <ostream>
 #include <span>
 #include <string>
 #include <vector>
-#include <warpcheck/validate/report/report_results.h>
-#include <warpcheck/validate/sequence.h>
 
 namespace warpcheck::report {
 
@@ -19,8 +20,8 @@ struct Table3Row {
   double refreshAvg = NAN;
   double totalPx = NAN, smallRotationPx = NAN, linearizationPx = NAN;  ///< max per-frame mean
   double gainOpsModel = NAN, gainMeasured = NAN, gainMeasuredVsIncrementalDi = NAN;
-  std::optional<PaperValues> paper;         ///< the paper's Table 3 values, when given
-  std::optional<LongestInterval> longest;   ///< when the interval search ran
+  std::optional<PaperValues> paper;        ///< the paper's Table 3 values, when given
+  std::optional<LongestInterval> longest;  ///< when the interval search ran
 };
 
 Table3Row table3Row(const SequenceResult& sequence);
@@ -39,8 +40,8 @@ enum class Table3Style {
 };
 
 struct Table3Column {
-  std::string csvName;   ///< header in table3.csv (contract)
-  int csvPosition;       ///< 1-based place in table3.csv (column 0 is `motion`)
+  std::string csvName;  ///< header in table3.csv (contract)
+  int csvPosition;      ///< 1-based place in table3.csv (column 0 is `motion`)
   Table3Group group;
   Table3Style style;
   std::string shortLabel;  ///< terminal header
