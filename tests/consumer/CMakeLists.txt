@@ -17,4 +17,5 @@ set_tests_properties(consumer_configure PROPERTIES FIXTURES_REQUIRED consumer_st
                      FIXTURES_SETUP consumer_configured)
 set_tests_properties(consumer_build PROPERTIES FIXTURES_REQUIRED consumer_configured
                      FIXTURES_SETUP consumer_built)
-set_tests_properties(consumer_run PROPERTIES FIXTURES_REQUIRED consumer_built)
+set_tests_properties(consumer_run PROPERTIES FIXTURES_REQUIRED consumer_built
+                     PASS_REGULAR_EXPRESSION "motion,refresh_avg,max_mse_px,small_rotation_px")

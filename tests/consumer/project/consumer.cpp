@@ -1,9 +1,9 @@
-// A downstream program built against the *installed* warpcheck package
-// (find_package(warpcheck), linking only warpcheck::raytrace): loads a scene, renders a small
-// frame from 60 m above the terrain's centre and writes it as a frame EXR.
-// Usage: consumer SCENE.json OUT.exr
-// Headers are included as the installed package exposes them (include/warpcheck/raytrace is
-// the interface include directory of warpcheck::raytrace).
+// A downstream program built against the *installed* warpcheck package (find_package(warpcheck),
+// linking warpcheck::report, which brings validate, flow and raytrace): loads a scene, renders a
+// small frame from 60 m above the terrain's centre, writes it as a frame EXR and prints the
+// header of table3.csv. Usage: consumer SCENE.json OUT.exr
+// Headers are included with their layer prefix, as the package installs them
+// (include/warpcheck/<layer>/), so this program's own camera.h could not shadow ours.
 #include <cstdio>
 #include <exception>
 
@@ -13,6 +13,7 @@
 #include <warpcheck/raytrace/input_error.h>
 #include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/raytrace/scene.h>
+#include <warpcheck/validate/report/table3_columns.h>
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
       return 3;
     }
     std::printf("wrote %s\n", argv[2]);
+    std::printf("%s", warpcheck::report::table3Csv({}).c_str());
     return 0;
   } catch (const warpcheck::InputError& e) {
     std::fprintf(stderr, "consumer: error: %s\n", e.what());
