@@ -68,7 +68,7 @@ void prepareFlowOutput(FlowField& out, int width, int height) {
     out.mask.clear();  // every u, v value is overwritten; skip the NaN fill of allocate()
     return;
   }
-  out.allocate(width, height, false);
+  out.allocate(width, height, WithMask::kNo);
 }
 
 glm::dvec2 depthImageWarpPoint(double x, double y, double Z, double f, const Motion& p) {

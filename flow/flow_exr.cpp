@@ -164,7 +164,7 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
 
   // All checks passed: allocate.
   FlowField& gt = content.gt;
-  gt.allocate(exr.width(), exr.height(), false);
+  gt.allocate(exr.width(), exr.height(), WithMask::kNo);
   std::vector<ExrChannelIn> channels{{uName, gt.u.data()}, {vName, gt.v.data()}};
   std::vector<uint32_t> mask32;
   if (mask) {
@@ -174,7 +174,7 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
   content.models.reserve(models.size());
   for (const std::string& m : models) {
     FlowField& field = content.models.emplace_back(m, FlowField{}).second;
-    field.allocate(exr.width(), exr.height(), false);
+    field.allocate(exr.width(), exr.height(), WithMask::kNo);
     channels.push_back({modelChannel(m, 'u'), field.u.data()});
     channels.push_back({modelChannel(m, 'v'), field.v.data()});
   }

@@ -4,12 +4,12 @@
 
 namespace warpcheck {
 
-void FlowField::allocate(int w, int h, bool withMask) {
+void FlowField::allocate(int w, int h, WithMask withMask) {
   width = w;
   height = h;
   u.assign(pixelCount(), NAN);
   v.assign(pixelCount(), NAN);
-  mask.assign(withMask ? pixelCount() : 0, uint8_t(PixelClass::Visible));
+  mask.assign(withMask == WithMask::kYes ? pixelCount() : 0, uint8_t(PixelClass::Visible));
 }
 
 }  // namespace warpcheck

@@ -16,13 +16,17 @@ enum class PixelClass : uint8_t {
   Sky = 4,
 };
 
+/// Whether FlowField::allocate also makes the per-pixel mask (ground truth has one, models not).
+enum class WithMask : bool { kNo, kYes };
+
 struct FlowField {
   int width = 0, height = 0;
   std::vector<float> u, v;    ///< pixels; NaN where a model or file gives no value
   std::vector<uint8_t> mask;  ///< PixelClass per pixel; empty when unknown
 
   size_t pixelCount() const { return size_t(width) * size_t(height); }
-  void allocate(int w, int h, bool withMask);
+  /// Sizes u, v (NaN) and, with WithMask::kYes, the mask (all Visible).
+  void allocate(int w, int h, WithMask withMask);
 };
 
 }  // namespace warpcheck

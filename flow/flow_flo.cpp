@@ -26,7 +26,7 @@ FloLayout checkFloHeader(Bytes head, uint64_t totalBytes, const std::string& nam
     throw InputError(
         name, "header",
         fmt::format("file has {} bytes; a .flo header needs {}", totalBytes, kFloHeaderBytes));
-  const float magic = loadF32(head.data(), true);
+  const float magic = loadF32(head.data(), std::endian::little);
   if (std::bit_cast<uint32_t>(magic) != std::bit_cast<uint32_t>(kFloMagic))
     throw InputError(
         name, "magic",
@@ -50,10 +50,10 @@ bool isUnknownFlo(float u, float v) {
 FlowField parseFlo(std::span<const uint8_t> bytes, const std::string& name) {
   const FloLayout layout = checkFloHeader(bytes, bytes.size(), name);
   FlowField flow;
-  flow.allocate(layout.width, layout.height, false);
+  flow.allocate(layout.width, layout.height, WithMask::kNo);
   const uint8_t* data = bytes.data() + kFloHeaderBytes;
   for (size_t k = 0; k < flow.pixelCount(); ++k) {
-    const float u = loadF32(data + 8 * k, true), v = loadF32(data + 8 * k + 4, true);
+    const float u = loadF32(data + 8 * k, std::endian::little), v = loadF32(data + 8 * k + 4, std::endian::little);
     if (!isUnknownFlo(u, v)) {
       flow.u[k] = u;
       flow.v[k] = v;

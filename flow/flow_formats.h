@@ -3,6 +3,9 @@
 /// dispatches to (one file per format: flow_exr.cpp, flow_flo.cpp, flow_kitti.cpp, flow_npy.cpp,
 /// flow_pfm.cpp) and the byte- and file-level helpers the byte formats (.flo, .npy, .pfm) share
 /// (flow_formats.cpp). The public API and the format rules are in flow_io.h.
+#include <warpcheck/flow/flow_field.h>
+#include <warpcheck/flow/flow_io.h>
+
 #include <algorithm>
 #include <bit>
 #include <cstdint>
@@ -11,24 +14,23 @@
 #include <string_view>
 #include <vector>
 
-#include <warpcheck/flow/flow_field.h>
-#include <warpcheck/flow/flow_io.h>
-
 namespace warpcheck::flowio {
 
 using Bytes = std::span<const uint8_t>;
 
 // ---- little/big-endian scalars (explicit byte order, so the code is host-independent) --------
 
-inline uint32_t loadU32(const uint8_t* p, bool littleEndian) {
-  if (littleEndian)
+inline uint32_t loadU32(const uint8_t* p, std::endian order) {
+  if (order == std::endian::little)
     return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
   return uint32_t(p[3]) | uint32_t(p[2]) << 8 | uint32_t(p[1]) << 16 | uint32_t(p[0]) << 24;
 }
-inline float loadF32(const uint8_t* p, bool littleEndian) {
-  return std::bit_cast<float>(loadU32(p, littleEndian));
+inline float loadF32(const uint8_t* p, std::endian order) {
+  return std::bit_cast<float>(loadU32(p, order));
 }
-inline int32_t loadI32LE(const uint8_t* p) { return std::bit_cast<int32_t>(loadU32(p, true)); }
+inline int32_t loadI32LE(const uint8_t* p) {
+  return std::bit_cast<int32_t>(loadU32(p, std::endian::little));
+}
 inline uint16_t loadU16LE(const uint8_t* p) { return uint16_t(p[0] | p[1] << 8); }
 
 inline void appendU32LE(std::vector<uint8_t>& out, uint32_t x) {

@@ -43,7 +43,7 @@ FlowField readKittiPng(const std::string& path) {
         path, "bit depth",
         fmt::format("pixel type {}; a KITTI flow PNG is 16-bit (uint16)", spec.format.c_str()));
   FlowField flow;
-  flow.allocate(spec.width, spec.height, false);
+  flow.allocate(spec.width, spec.height, WithMask::kNo);
   std::vector<uint16_t> pixels(3 * flow.pixelCount());
   // Row by row: read_image() would allocate a fixed 64 MiB scratch buffer inside OpenImageIO.
   for (int y = 0; y < spec.height; ++y)

@@ -119,7 +119,7 @@ NpyLayout checkNpyHeader(Bytes head, uint64_t totalBytes, const std::string& nam
     throw InputError(name, "header length",
                      fmt::format("file has {} bytes; truncated header", totalBytes));
   const uint64_t headerLength =
-      major == 1 ? loadU16LE(head.data() + 8) : loadU32(head.data() + 8, true);
+      major == 1 ? loadU16LE(head.data() + 8) : loadU32(head.data() + 8, std::endian::little);
   if (headerLength > kNpyMaxHeaderBytes)
     throw InputError(
         name, "header length",
@@ -190,11 +190,11 @@ NpyLayout checkNpyHeader(Bytes head, uint64_t totalBytes, const std::string& nam
 FlowField parseNpy(std::span<const uint8_t> bytes, const std::string& name) {
   const NpyLayout layout = checkNpyHeader(bytes, bytes.size(), name);
   FlowField flow;
-  flow.allocate(layout.width, layout.height, false);
+  flow.allocate(layout.width, layout.height, WithMask::kNo);
   const uint8_t* data = bytes.data() + layout.dataOffset;
   for (size_t k = 0; k < flow.pixelCount(); ++k) {
-    flow.u[k] = loadF32(data + 8 * k, true);
-    flow.v[k] = loadF32(data + 8 * k + 4, true);
+    flow.u[k] = loadF32(data + 8 * k, std::endian::little);
+    flow.v[k] = loadF32(data + 8 * k + 4, std::endian::little);
   }
   return flow;
 }

@@ -1,15 +1,14 @@
 #include <fmt/format.h>
+#include <warpcheck/flow/flow_formats.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/input_error.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <string_view>
-
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/flow/flow_formats.h>
-#include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/input_error.h>
 
 namespace warpcheck {
 
@@ -24,6 +23,7 @@ struct PfmLayout {
   int width, height, channels;
   bool littleEndian;
   uint64_t dataOffset;
+  std::endian byteOrder() const { return littleEndian ? std::endian::little : std::endian::big; }
 };
 
 bool isPfmSpace(uint8_t c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
@@ -87,7 +87,7 @@ FlowField parsePfm(std::span<const uint8_t> bytes, const std::string& name) {
   const PfmLayout layout = checkPfmHeader(
       bytes.first(std::min<size_t>(bytes.size(), kPfmMaxHeaderBytes)), bytes.size(), name);
   FlowField flow;
-  flow.allocate(layout.width, layout.height, false);
+  flow.allocate(layout.width, layout.height, WithMask::kNo);
   const uint8_t* data = bytes.data() + layout.dataOffset;
   const size_t stride = 4 * size_t(layout.channels);
   for (int fileRow = 0; fileRow < layout.height; ++fileRow) {
@@ -95,8 +95,8 @@ FlowField parsePfm(std::span<const uint8_t> bytes, const std::string& name) {
     const uint8_t* src = data + size_t(fileRow) * size_t(layout.width) * stride;
     for (int i = 0; i < layout.width; ++i) {
       const size_t k = row * size_t(layout.width) + size_t(i);
-      flow.u[k] = loadF32(src + stride * size_t(i), layout.littleEndian);
-      flow.v[k] = loadF32(src + stride * size_t(i) + 4, layout.littleEndian);
+      flow.u[k] = loadF32(src + stride * size_t(i), layout.byteOrder());
+      flow.v[k] = loadF32(src + stride * size_t(i) + 4, layout.byteOrder());
     }
   }
   return flow;

@@ -514,7 +514,7 @@ void ensureAllocated(FlowField& out, int width, int height) {
       out.mask.size() == n) {
     return;
   }
-  out.allocate(width, height, true);
+  out.allocate(width, height, WithMask::kYes);
 }
 
 }  // namespace

@@ -48,7 +48,7 @@ double timeMin(int repeats, F&& f) {
 /// Zero error for a frame that is ray traced, with the frame's own pixel classes.
 FrameMetrics renderedFrameMetrics(std::span<const float> depth, int w, int h) {
   FlowField zero;
-  zero.allocate(w, h, true);
+  zero.allocate(w, h, WithMask::kYes);
   for (size_t n = 0; n < depth.size(); ++n) {
     zero.u[n] = zero.v[n] = 0.0f;
     if (std::isinf(depth[n])) zero.mask[n] = uint8_t(PixelClass::Sky);

@@ -121,7 +121,7 @@ void BM_CopyDepthToFlow(benchmark::State& state) {
   const View& v = view(width(state), height(state));
   const size_t w = size_t(width(state)), n = v.frame.pixelCount();
   FlowField out;
-  out.allocate(width(state), height(state), kWithMask);
+  out.allocate(width(state), height(state), kWithMask ? WithMask::kYes : WithMask::kNo);
   const float* depth = v.frame.depth.data();
   for (auto _ : state) {
     forEachRowVectorized(

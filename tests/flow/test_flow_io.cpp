@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "test_files.h"
 #include <warpcheck/raytrace/camera.h>
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/raytrace/frame.h>
@@ -65,25 +66,15 @@ constexpr size_t kMaxAllocationOnReject = size_t(1) << 20;
 /// KITTI stores flow·64 rounded to the nearest integer: error ≤ 1/128 px (+ float rounding).
 constexpr double kKittiTol = 1.0 / 128 + 1e-6;
 
-class FlowIoTest : public ::testing::Test {
+class FlowIoTest : public test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("warpcheck_flow_io_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
-
-  fs::path dir_;
+  FlowIoTest() : ScratchDirTest("flow_io") {}
 };
 
 /// Deterministic flow with fractional, negative and tiny values (and -0) to exercise bit-exactness.
 FlowField makeFlow(int width, int height, bool withMask) {
   FlowField flow;
-  flow.allocate(width, height, withMask);
+  flow.allocate(width, height, withMask ? WithMask::kYes : WithMask::kNo);
   for (int j = 0; j < height; ++j)
     for (int i = 0; i < width; ++i) {
       const size_t k = size_t(j) * width + i;
@@ -295,7 +286,7 @@ TEST_F(FlowIoTest, KittiRoundTripWithinQuantisation) {
 
 TEST_F(FlowIoTest, KittiChannelOrderIsUThenVThenValid) {
   FlowField flow;
-  flow.allocate(2, 1, false);
+  flow.allocate(2, 1, WithMask::kNo);
   flow.u = {1.0f, NAN};
   flow.v = {-0.5f, 0.0f};
   writeKittiPng(path("c.png"), flow);
@@ -311,7 +302,7 @@ TEST_F(FlowIoTest, KittiChannelOrderIsUThenVThenValid) {
 
 TEST_F(FlowIoTest, KittiClampsToRepresentableRange) {
   FlowField flow;
-  flow.allocate(2, 1, false);
+  flow.allocate(2, 1, WithMask::kNo);
   flow.u = {600.0f, -600.0f};
   flow.v = {511.99f, -512.0f};
   writeKittiPng(path("clamp.png"), flow);

@@ -387,7 +387,7 @@ TEST(FlowModels, OutputBuffersAreReusedWithoutStaleValues) {
   const Intrinsics in = testIntrinsics();
   const std::vector<float> depth = randomDepth(in, 20, 3000, 81);
   FlowField flow;
-  flow.allocate(in.width, in.height, true);
+  flow.allocate(in.width, in.height, WithMask::kYes);
   depthImageWarp(in, depth, Motion::single(Motion::Wz, 0.01), flow);
   EXPECT_TRUE(flow.mask.empty());
   FlowField fresh;

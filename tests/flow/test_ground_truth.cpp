@@ -658,7 +658,7 @@ TEST(GroundTruthOcclusion, RejectsMismatchedInputs) {
   FlowField flow;
   EXPECT_THROW(groundTruthWithVisibility(scene, base, other, depth, flow), InputError);
   FlowField wrongSize;
-  wrongSize.allocate(8, 12, true);
+  wrongSize.allocate(8, 12, WithMask::kYes);
   EXPECT_THROW(markOcclusions(scene, base, base, depth, wrongSize), InputError);
   groundTruthFlow(base.intrinsics, depth, glm::dmat4(1.0), flow);
   OcclusionOptions bad;

@@ -18,7 +18,7 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 FlowField constantFlow(int w, int h, float u, float v) {
   FlowField f;
-  f.allocate(w, h, false);
+  f.allocate(w, h, WithMask::kNo);
   std::fill(f.u.begin(), f.u.end(), u);
   std::fill(f.v.begin(), f.v.end(), v);
   return f;

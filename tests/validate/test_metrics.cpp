@@ -34,8 +34,8 @@ struct Case {
   FlowField truth, estimate;
   std::vector<float> depth;
   Case(int w, int h) : depth(size_t(w) * size_t(h), 10.0f) {
-    truth.allocate(w, h, true);
-    estimate.allocate(w, h, false);
+    truth.allocate(w, h, WithMask::kYes);
+    estimate.allocate(w, h, WithMask::kNo);
   }
   void set(size_t idx, float ut, float vt, float ue, float ve, PixelClass c) {
     truth.u[idx] = ut;
@@ -215,7 +215,7 @@ TEST(Metrics, BadInputsThrowInputError) {
   c.depth.pop_back();
   EXPECT_THROW(c.run(), InputError);
   c = handCase();
-  c.estimate.allocate(2, 3, false);
+  c.estimate.allocate(2, 3, WithMask::kNo);
   EXPECT_THROW(c.run(), InputError);
 }
 

@@ -176,7 +176,7 @@ TEST_F(SequenceTest, PredictorsTrackTheMeasuredLinearizationError) {
   FlowField di, lf, gt;
   depthImageWarp(p.intrinsics, base.depth, pk, di);
   evaluate(linearize(p.intrinsics, base.depth, p0), pk, lf);
-  gt.allocate(di.width, di.height, true);
+  gt.allocate(di.width, di.height, WithMask::kYes);
   for (size_t n = 0; n < base.depth.size(); ++n) {
     if (std::isinf(base.depth[n])) gt.mask[n] = uint8_t(PixelClass::Sky);
   }

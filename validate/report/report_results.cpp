@@ -15,6 +15,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// from making the plots allocate without bound (docs/design.md §8).
 constexpr size_t kMaxFrames = 10'000'000;
 
+/// Whether a key must be present (missing: InputError) or may be absent (NaN or empty).
+enum class Key { kRequired, kOptional };
+
 /// Reads one JSON object level with paths for messages; unknown keys are ignored on purpose
 /// (the report reads a subset of a growing contract).
 class Reader {
@@ -37,9 +40,9 @@ class Reader {
   }
 
   /// A number; null is NaN (the writer's encoding of NaN and ±inf).
-  double number(const char* key, bool requiredKey = true) const {
+  double number(const char* key, Key presence = Key::kRequired) const {
     if (!value_.contains(key)) {
-      if (requiredKey) fail(key, "missing key");
+      if (presence == Key::kRequired) fail(key, "missing key");
       return kNaN;
     }
     return asNumber(value_.at(key), pathOf(key));
@@ -63,9 +66,9 @@ class Reader {
     return int(v);
   }
 
-  std::string string(const char* key, bool requiredKey = true) const {
+  std::string string(const char* key, Key presence = Key::kRequired) const {
     if (!value_.contains(key) || value_.at(key).is_null()) {
-      if (requiredKey) fail(key, "missing key");
+      if (presence == Key::kRequired) fail(key, "missing key");
       return {};
     }
     const auto& v = value_.at(key);
@@ -119,18 +122,18 @@ SequenceData readSequence(const Reader& s) {
   SequenceData d;
   d.name = s.string("name");
   if (d.name.empty()) s.fail("name", "must not be empty");
-  d.path = s.string("path", false);
+  d.path = s.string("path", Key::kOptional);
   if (s.has("refresh")) {
     const Reader r = s.object("refresh");
-    d.policy = r.string("policy", false);
-    d.predictor = r.string("predictor", false);
-    d.interval = r.number("interval", false);
-    d.thresholdPx = r.number("threshold_px", false);
-    d.sampleStridePx = r.number("sample_stride_px", false);
+    d.policy = r.string("policy", Key::kOptional);
+    d.predictor = r.string("predictor", Key::kOptional);
+    d.interval = r.number("interval", Key::kOptional);
+    d.thresholdPx = r.number("threshold_px", Key::kOptional);
+    d.sampleStridePx = r.number("sample_stride_px", Key::kOptional);
   }
   d.width = s.integer("width", 0, 1 << 20);
   d.height = s.integer("height", 0, 1 << 20);
-  d.fps = s.number("fps", false);
+  d.fps = s.number("fps", Key::kOptional);
   d.frames = s.integer("frames", 0, int(kMaxFrames));
   if (s.has("bases")) {
     const auto& bases = s.required("bases");
@@ -141,13 +144,13 @@ SequenceData readSequence(const Reader& s) {
       d.bases.push_back(int(b));
     }
   }
-  d.refreshAvg = s.number("refresh_avg", false);
+  d.refreshAvg = s.number("refresh_avg", Key::kOptional);
   d.maxMeanPx = s.numberMap("max_mean_px");
   if (s.has("gains")) {
     const Reader g = s.object("gains");
-    d.gainOpsModel = g.number("ops_model", false);
-    d.gainMeasured = g.number("measured", false);
-    d.gainMeasuredVsIncrementalDi = g.number("measured_vs_incremental_di", false);
+    d.gainOpsModel = g.number("ops_model", Key::kOptional);
+    d.gainMeasured = g.number("measured", Key::kOptional);
+    d.gainMeasuredVsIncrementalDi = g.number("measured_vs_incremental_di", Key::kOptional);
   }
   d.timingsS = s.numberMap("timings_s");
   d.predictorMaxAbsErrorPx = s.numberMap("predictor_max_abs_error_px");
@@ -155,13 +158,13 @@ SequenceData readSequence(const Reader& s) {
     const Reader l = s.object("longest_interval_under_threshold");
     LongestInterval li;
     li.frames = l.integer("frames", 0, int(kMaxFrames));
-    li.cappedBySequenceLength = l.number("capped_by_sequence_length", false) == 1.0;
+    li.cappedBySequenceLength = l.number("capped_by_sequence_length", Key::kOptional) == 1.0;
     d.longest = li;
   }
   if (s.has("paper")) {
     const Reader p = s.object("paper");
-    d.paper = PaperValues{p.number("refresh", false), p.number("max_mse_px", false),
-                          p.number("gain", false)};
+    d.paper = PaperValues{p.number("refresh", Key::kOptional), p.number("max_mse_px", Key::kOptional),
+                          p.number("gain", Key::kOptional)};
   }
   d.perFrame = readPerFrame(s, size_t(d.frames));
   return d;
@@ -197,16 +200,16 @@ ResultsData readResults(const std::string& path) {
   r.file = path;
   if (root.has("metadata")) {
     const Reader m = root.object("metadata");
-    r.warpcheckVersion = m.string("warpcheck_version", false);
-    r.gitCommit = m.string("git_commit", false);
-    r.machine = m.string("machine", false);
-    r.date = m.string("date", false);
-    r.command = m.string("command", false);
-    r.conventions = m.string("conventions", false);
-    r.wallSeconds = m.number("wall_seconds", false);
+    r.warpcheckVersion = m.string("warpcheck_version", Key::kOptional);
+    r.gitCommit = m.string("git_commit", Key::kOptional);
+    r.machine = m.string("machine", Key::kOptional);
+    r.date = m.string("date", Key::kOptional);
+    r.command = m.string("command", Key::kOptional);
+    r.conventions = m.string("conventions", Key::kOptional);
+    r.wallSeconds = m.number("wall_seconds", Key::kOptional);
   }
   if (j.contains("config")) r.config = j.at("config");
-  r.timingMethod = root.string("timing_method", false);
+  r.timingMethod = root.string("timing_method", Key::kOptional);
   const auto& seqs = root.required("sequences");
   if (!seqs.is_array()) root.fail("sequences", "expected an array");
   for (size_t i = 0; i < seqs.size(); ++i) {

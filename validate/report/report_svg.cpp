@@ -122,9 +122,14 @@ struct Frame {
   double left, right, top, bottom;
 };
 
+/// Whether the x axis carries numbered ticks (line plots) or category names drawn by the
+/// caller (bar charts).
+enum class XTicks { kNumbered, kCategories };
+
 /// Grid, axes, ticks and axis labels of an x–y chart.
 std::string axes(const Frame& f, const Scale& sx, const Ticks& xt, const Scale& sy, const Ticks& yt,
-                 std::string_view xLabel, std::string_view yLabel, bool xTicks = true) {
+                 std::string_view xLabel, std::string_view yLabel,
+                 XTicks xTicks = XTicks::kNumbered) {
   std::string out = "<g class=\"axes\">\n";
   for (double v : yt.values) {
     const double y = sy(v);
@@ -132,7 +137,7 @@ std::string axes(const Frame& f, const Scale& sx, const Ticks& xt, const Scale& 
     out += line(f.left - 5, y, f.left, y, kAxisColour);
     out += text(f.left - 8, y + 4, formatTick(v, yt.step), "end");
   }
-  if (xTicks) {
+  if (xTicks == XTicks::kNumbered) {
     for (double v : xt.values) {
       const double x = sx(v);
       out += line(x, f.top, x, f.bottom, kGridColour);
@@ -338,7 +343,7 @@ std::string renderBarChart(const BarChart& chart) {
   std::string out = svgOpen(chart.width, chart.height, chart.title);
   out += text(chart.width / 2.0, 22, chart.title, "middle", kTitleFontSize, "font-weight=\"bold\"");
   out += renderLegend(legend, f.left, 32, f.right - f.left).first;
-  out += axes(f, sx, Ticks{}, sy, yt, chart.xLabel, chart.yLabel, false);
+  out += axes(f, sx, Ticks{}, sy, yt, chart.xLabel, chart.yLabel, XTicks::kCategories);
   const double pad = groupWidth * 0.12;
   const double barWidth = (groupWidth - 2 * pad) / double(std::max<size_t>(chart.series.size(), 1));
   for (size_t c = 0; c < chart.categories.size(); ++c) {
