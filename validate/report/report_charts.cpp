@@ -32,6 +32,17 @@ svg::BarSeries paperSeries(const ResultsData& r, std::string key, double PaperVa
           "#FFFFFF", oi::kBlack};
 }
 
+/// An empty bar chart with one group of bars per sequence.
+svg::BarChart perSequenceChart(const ResultsData& r, std::string title, std::string yLabel) {
+  svg::BarChart c;
+  c.title = std::move(title);
+  c.width = kChartWidth;
+  c.xLabel = "sequence";
+  c.yLabel = std::move(yLabel);
+  c.categories = categories(r);
+  return c;
+}
+
 }  // namespace
 
 svg::LinePlot sequencePlot(const SequenceData& s) {
@@ -79,12 +90,8 @@ svg::LinePlot sequencePlot(const SequenceData& s) {
 }
 
 svg::BarChart errorChart(const ResultsData& r) {
-  svg::BarChart c;
-  c.title = "Max per-frame mean error per sequence";
-  c.width = kChartWidth;
-  c.xLabel = "sequence";
-  c.yLabel = "max mean endpoint error, set all (px)";
-  c.categories = categories(r);
+  svg::BarChart c = perSequenceChart(r, "Max per-frame mean error per sequence",
+                                     "max mean endpoint error, set all (px)");
   c.series.push_back({"total", "total (truth vs LF)",
                       perSequence(r, [](const SequenceData& s) { return s.maxMean("total"); }),
                       oi::kBlue});
@@ -101,12 +108,8 @@ svg::BarChart errorChart(const ResultsData& r) {
 }
 
 svg::BarChart gainChart(const ResultsData& r) {
-  svg::BarChart c;
-  c.title = "Computational gain per sequence";
-  c.width = kChartWidth;
-  c.xLabel = "sequence";
-  c.yLabel = "gain over the depth-image warp (\u00D7)";
-  c.categories = categories(r);
+  svg::BarChart c = perSequenceChart(r, "Computational gain per sequence",
+                                     "gain over the depth-image warp (\u00D7)");
   c.series.push_back({"ops_model", "operation count model (paper \u00A73.4)",
                       perSequence(r, [](const SequenceData& s) { return s.gainOpsModel; }),
                       oi::kBlue});
