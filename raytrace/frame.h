@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "camera.h"
+#include "exact_fallback.h"
 
 namespace warpcheck {
 
@@ -17,6 +18,7 @@ struct Frame {
   std::vector<float> depth;      ///< camera-space z of the first hit, metres; +inf for sky
   std::vector<float> normal;     ///< world-space unit normal, 3 per pixel (0 for sky)
   std::vector<uint32_t> geomId;  ///< Embree geometry id of the hit (instance id for trees)
+  ExactFallbackCounts fallback;  ///< primary rays re-traced by the exact terrain traversal
 
   size_t pixelCount() const { return size_t(width) * size_t(height); }
   void allocate(int w, int h, bool withShading);

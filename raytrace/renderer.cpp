@@ -7,11 +7,13 @@
 #include <tbb/parallel_for.h>
 #include <xmmintrin.h>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 
 #include "forest.h"
 #include "heightfield.h"
+#include "heightfield_tracer.h"
 #include "input_error.h"
 #include "scene.h"
 #include "shading.h"
@@ -45,6 +47,57 @@ void setLane(RTCRayHit16& rh, int k, const glm::vec3& origin, const glm::vec3& d
   rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
 }
+
+bool embreeMissed(const RTCRayHit16& rh, int k) {
+  return rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID || !std::isfinite(rh.ray.tfar[k]);
+}
+
+// Writes an exact terrain hit into lane k as Embree would have reported it.
+void setTerrainHit(RTCRayHit16& rh, int k, const TerrainHit& hit, unsigned terrainGeomId) {
+  rh.ray.tfar[k] = float(hit.t);
+  rh.hit.geomID[k] = terrainGeomId;
+  rh.hit.primID[k] = 0;
+  rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.Ng_x[k] = float(hit.normal.x);
+  rh.hit.Ng_y[k] = float(hit.normal.y);
+  rh.hit.Ng_z[k] = float(hit.normal.z);
+  rh.hit.u[k] = rh.hit.v[k] = 0.0f;
+}
+
+// The exact terrain fallback (renderer.h): every valid lane Embree missed, or hit at a
+// non-finite distance, over (tnear, tFar] is re-traced by the scene's HeightfieldTracer on
+// the very same float ray. Lanes Embree hit are left alone, so no hit pixel changes.
+ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPacketSize],
+                                         RTCRayHit16& rh, float tFar) {
+  ExactFallbackCounts counts;
+  const HeightfieldTracer* tracer = scene.exactTerrainFallback();
+  for (int k = 0; k < kPacketSize; ++k) {
+    if (!valid[k] || !embreeMissed(rh, k)) continue;
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;  // a hit at a non-finite distance is no hit
+    rh.ray.tfar[k] = tFar;
+    if (!tracer) continue;
+    const glm::dvec3 o(rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]);
+    const glm::dvec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+    const double tNear = rh.ray.tnear[k];
+    if (!tracer->mayHit(o, d, tNear, tFar)) continue;
+    ++counts.traced;
+    const TerrainHit hit = tracer->intersect(o, d, tNear, tFar);
+    if (!hit.hit()) continue;
+    ++counts.hits;
+    setTerrainHit(rh, k, hit, scene.terrainGeomId());
+  }
+  return counts;
+}
+
+// Sums per-packet fallback counts from parallel tiles (integer sums: order-independent).
+struct AtomicFallbackCounts {
+  std::atomic<uint64_t> traced{0}, hits{0};
+  void add(const ExactFallbackCounts& c) {
+    if (c.traced) traced.fetch_add(c.traced, std::memory_order_relaxed);
+    if (c.hits) hits.fetch_add(c.hits, std::memory_order_relaxed);
+  }
+  ExactFallbackCounts load() const { return {traced.load(), hits.load()}; }
+};
 
 // Flush denormals to zero for Embree's traversal (Embree's performance recommendation) on
 // whichever thread runs the tile, and restore the caller's mode afterwards so code that runs
@@ -110,6 +163,7 @@ struct TileRenderer {
   const RenderOptions& options;
   const Shader* shader;  // null for depth-only
   Frame& frame;
+  AtomicFallbackCounts& fallback;
 
   void renderTile(int tx, int ty) const {
     FlushDenormalsScope ftz;
@@ -128,6 +182,7 @@ struct TileRenderer {
     alignas(64) int valid[kPacketSize];
     rays.fill(rh, valid, px, py);
     rtcIntersect16(valid, scene.handle(), &context, &rh);
+    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf));
     // Every pixel is written, hit or miss, so a reused frame needs no clearing (renderInto).
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
@@ -227,7 +282,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   std::optional<Shader> shader;
   if (!options.depthOnly)
     shader.emplace(scene.desc().shading, scene.seed(), hf.minHeight(), hf.maxHeight());
-  const TileRenderer tiles{scene, rays, options, shader ? &*shader : nullptr, frame};
+  AtomicFallbackCounts fallback;
+  const TileRenderer tiles{scene, rays, options, shader ? &*shader : nullptr, frame, fallback};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is
@@ -238,16 +294,19 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
                         for (int tx = r.cols().begin(); tx != r.cols().end(); ++tx)
                           tiles.renderTile(tx, ty);
                     });
+  frame.fallback = fallback.load();
 }
 
-void traceSegments(const Scene& scene, const glm::dvec3& origin,
-                   std::span<const glm::vec3> directions, float tNear, std::span<float> tHit) {
+ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
+                                  std::span<const glm::vec3> directions, float tNear,
+                                  std::span<float> tHit) {
   if (directions.size() != tHit.size()) {
     throw RuntimeFailure(
         fmt::format("traceSegments: {} directions but {} outputs", directions.size(), tHit.size()));
   }
   const glm::vec3 o(origin);
   const size_t packets = (directions.size() + kPacketSize - 1) / kPacketSize;
+  AtomicFallbackCounts fallback;
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, packets, 64), [&](const tbb::blocked_range<size_t>& r) {
         FlushDenormalsScope ftz;
@@ -264,6 +323,7 @@ void traceSegments(const Scene& scene, const glm::dvec3& origin,
             setLane(rh, k, o, d, tNear, 1.0f);
           }
           rtcIntersect16(valid, scene.handle(), &context, &rh);
+          fallback.add(retraceTerrainMisses(scene, valid, rh, 1.0f));
           for (int k = 0; k < kPacketSize; ++k) {
             const size_t i = p * kPacketSize + k;
             if (i < directions.size())
@@ -271,6 +331,7 @@ void traceSegments(const Scene& scene, const glm::dvec3& origin,
           }
         }
       });
+  return fallback.load();
 }
 
 }  // namespace warpcheck

@@ -3,10 +3,10 @@
 /// TBB tiles, FTZ/DAZ on every worker thread. Deterministic: every pixel is independent, so
 /// the output is bit-identical for any thread count.
 #include <glm/glm.hpp>
-
 #include <span>
 
 #include "camera.h"
+#include "exact_fallback.h"
 #include "frame.h"
 
 namespace warpcheck {
@@ -17,6 +17,12 @@ struct RenderOptions {
   bool depthOnly = false;  ///< depth and geomId only: no shading, normals or shadow rays
   bool shadows = true;     ///< trace shadow rays towards the sun for shading
 };
+
+/// Watertight terrain: a ray Embree reports as a miss, or as a hit at a non-finite distance,
+/// whose part inside its t range enters the terrain's bounding box is re-traced by the
+/// scene's exact traversal (Scene::exactTerrainFallback, HeightfieldTracer), and its hit, if
+/// any, replaces the miss. Rays Embree hit are never changed. The counts of re-traced rays
+/// are returned (Frame::fallback, traceSegments' result).
 
 /// Renders one frame. Frame::depth is the camera-space z of the first hit (+inf for sky).
 Frame render(const Scene& scene, const Camera& camera, const RenderOptions& options = {});
@@ -31,7 +37,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
 /// each over t in (tNear, 1]; writes the hit parameter t (so the hit point is
 /// origin + t * direction) or +inf where nothing is hit before t = 1. Used for occlusion tests
 /// towards known points. Parallel over TBB, packets of 16, deterministic.
-void traceSegments(const Scene& scene, const glm::dvec3& origin,
-                   std::span<const glm::vec3> directions, float tNear, std::span<float> tHit);
+ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
+                                  std::span<const glm::vec3> directions, float tNear,
+                                  std::span<float> tHit);
 
 }  // namespace warpcheck

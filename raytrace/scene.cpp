@@ -5,10 +5,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <optional>
 
 #include "embree_handles.h"
 #include "forest.h"
 #include "heightfield.h"
+#include "heightfield_tracer.h"
 #include "input_error.h"
 
 namespace warpcheck {
@@ -38,7 +40,9 @@ void fillTerrainVertices(const Heightfield& hf, float* xyz) {
 
 struct Scene::Impl {
   SceneDesc desc;
+  SceneBuildOptions options;
   Heightfield heightfield;
+  std::optional<HeightfieldTracer> tracer;  // refers to `heightfield`, which Impl pins
   std::vector<TreeInstance> trees;
   // Declared before the scenes: members are destroyed in reverse order and the scenes must be
   // released before their device.
@@ -51,7 +55,16 @@ struct Scene::Impl {
 
   void addTerrain();
   void addForest();
+  EmbreeScene newScene() const;
 };
+
+EmbreeScene Scene::Impl::newScene() const {
+  EmbreeScene scene(device);
+  // Robust mode for instanced prototypes too: the issue measured rays leaking through tree
+  // mesh edges without it (a pixel seeing a farther tree).
+  if (options.robust) rtcSetSceneFlags(scene.get(), RTC_SCENE_FLAG_ROBUST);
+  return scene;
+}
 
 void Scene::Impl::addTerrain() {
   const Heightfield& hf = heightfield;
@@ -125,7 +138,7 @@ void Scene::Impl::addTerrain() {
 void Scene::Impl::addForest() {
   // One small scene per prototype (trunk = geometry 0, foliage = 1), instanced per tree.
   for (const TreePrototype& proto : treePrototypes()) {
-    EmbreeScene scene(device);
+    EmbreeScene scene = newScene();
     for (const PrototypeMesh* mesh : {&proto.trunk, &proto.foliage}) {
       EmbreeGeometry g(device, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g.get(), RTC_BUFFER_TYPE_VERTEX, 0,
@@ -159,22 +172,26 @@ void Scene::Impl::addForest() {
   device.throwIfError("creating the tree instances");
 }
 
-Scene Scene::load(const std::string& path) { return Scene(loadSceneDesc(path)); }
+Scene Scene::load(const std::string& path, const SceneBuildOptions& options) {
+  return Scene(loadSceneDesc(path), options);
+}
 
-Scene::Scene(SceneDesc desc) : impl_(std::make_unique<Impl>()) {
+Scene::Scene(SceneDesc desc, const SceneBuildOptions& options) : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.desc = std::move(desc);
+  s.options = options;
   const auto generateStart = std::chrono::steady_clock::now();
   s.heightfield = makeHeightfield(s.desc.terrain, s.desc.file);
   if (s.desc.forest) s.trees = placeTrees(*s.desc.forest, s.heightfield);
   s.generateSeconds = secondsSince(generateStart);
 
   const auto buildStart = std::chrono::steady_clock::now();
-  s.top = EmbreeScene(s.device);
+  s.top = s.newScene();
   s.addTerrain();
   if (!s.trees.empty()) s.addForest();
   rtcCommitScene(s.top.get());
   s.device.throwIfError("committing the scene");
+  if (options.exactTerrainFallback) s.tracer.emplace(s.heightfield);
   s.buildSeconds = secondsSince(buildStart);
   s.embreeBytes = size_t(std::max<int64_t>(0, s.device.embreeBytes()));
   s.embreePeakBytes = size_t(std::max<int64_t>(0, s.device.peakEmbreeBytes()));
@@ -199,6 +216,9 @@ size_t Scene::embreePeakBytes() const { return impl_->embreePeakBytes; }
 unsigned Scene::terrainGeomId() const { return impl_->terrainGeomId; }
 std::span<const TreeInstance> Scene::trees() const { return impl_->trees; }
 unsigned Scene::firstTreeGeomId() const { return impl_->firstTreeGeomId; }
+const HeightfieldTracer* Scene::exactTerrainFallback() const {
+  return impl_->tracer ? &*impl_->tracer : nullptr;
+}
 bool Scene::isTree(uint32_t geomId) const {
   return !impl_->trees.empty() && geomId >= impl_->firstTreeGeomId &&
          geomId - impl_->firstTreeGeomId < impl_->trees.size();

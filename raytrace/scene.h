@@ -13,13 +13,24 @@
 namespace warpcheck {
 
 class Heightfield;
+class HeightfieldTracer;
 struct TreeInstance;
+
+/// How the Embree scene is built and traced. The defaults are the watertight ground truth;
+/// the switches exist to measure what each part costs and fixes (benchmarks, tests).
+struct SceneBuildOptions {
+  /// RTC_SCENE_FLAG_ROBUST on every Embree scene (terrain and tree prototypes): Embree's
+  /// robust traversal and ray/triangle test, which stop most rays leaking through edges.
+  bool robust = true;
+  /// Re-trace terrain misses exactly (HeightfieldTracer; renderer.h says which rays).
+  bool exactTerrainFallback = true;
+};
 
 class Scene {
  public:
   /// Loads, validates and builds a scene file (InputError on bad input).
-  static Scene load(const std::string& path);
-  explicit Scene(SceneDesc desc);
+  static Scene load(const std::string& path, const SceneBuildOptions& options = {});
+  explicit Scene(SceneDesc desc, const SceneBuildOptions& options = {});
   Scene(Scene&&) noexcept;
   Scene& operator=(Scene&&) noexcept;
   ~Scene();
@@ -55,6 +66,9 @@ class Scene {
   unsigned firstTreeGeomId() const;
   /// True if `geomId` (as in Frame::geomId) is a tree instance.
   bool isTree(uint32_t geomId) const;
+  /// The exact terrain traversal the renderer re-traces Embree's misses with, or null when
+  /// SceneBuildOptions::exactTerrainFallback is off.
+  const HeightfieldTracer* exactTerrainFallback() const;
 
  private:
   struct Impl;

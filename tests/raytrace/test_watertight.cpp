@@ -18,6 +18,8 @@
 
 #include "camera.h"
 #include "frame.h"
+#include "heightfield.h"
+#include "heightfield_tracer.h"
 #include "renderer.h"
 #include "scene.h"
 
@@ -142,14 +144,31 @@ double planeHit(const glm::dvec3& o, const glm::dvec3& d) {
 }
 
 struct Tally {
-  long long mustHit = 0, missed = 0, offClosedForm = 0;
+  long long mustHit = 0, missed = 0, offClosedForm = 0, fallbackHits = 0;
+  void operator+=(const Tally& t) {
+    mustHit += t.mustHit;
+    missed += t.missed;
+    offClosedForm += t.offClosedForm;
+    fallbackHits += t.fallbackHits;
+  }
 };
+
+// The three ways to build a scene: Embree as before issue 10, with its robust mode only, and
+// the watertight default (robust mode and the exact terrain fallback).
+struct Mode {
+  const char* name;
+  SceneBuildOptions options;
+};
+const Mode kPlain{"plain Embree", {.robust = false, .exactTerrainFallback = false}};
+const Mode kRobustOnly{"robust only", {.robust = true, .exactTerrainFallback = false}};
+const Mode kWatertight{"watertight", {}};
 
 Tally checkSlopedPlaneView(const Scene& scene, const View& view) {
   const Camera camera = cameraFor(view);
   const Frame frame = render(scene, camera, {.depthOnly = true});
   const glm::dmat3 rotation(camera.worldFromCamera);
   Tally tally;
+  tally.fallbackHits = (long long)frame.fallback.hits;
   for (int j = 0; j < view.height; ++j) {
     for (int i = 0; i < view.width; ++i) {
       const glm::dvec3 d = rotation * camera.directionAt(i + 0.5, j + 0.5);
@@ -167,22 +186,32 @@ Tally checkSlopedPlaneView(const Scene& scene, const View& view) {
   return tally;
 }
 
-TEST(Watertight, SlopedPlaneNoRayMissesAndDepthMatchesClosedForm) {
-  const fs::path dir = makeTempDir("plane");
-  const Scene scene = Scene::load(writeSlopedPlane(dir));
+Tally checkSlopedPlane(const std::string& sceneFile, const Mode& mode) {
+  const Scene scene = Scene::load(sceneFile, mode.options);
   Tally total;
   for (const View& view : slopedPlaneViews()) {
     const Tally t = checkSlopedPlaneView(scene, view);
-    if (t.missed || t.offClosedForm) {
+    if (mode.options.exactTerrainFallback && (t.missed || t.offClosedForm)) {
       std::printf("  %s: %lld of %lld missed, %lld off the closed form\n", describe(view).c_str(),
                   t.missed, t.mustHit, t.offClosedForm);
     }
-    total.mustHit += t.mustHit;
-    total.missed += t.missed;
-    total.offClosedForm += t.offClosedForm;
+    total += t;
   }
-  std::printf("sloped plane: %lld of %lld rays that must hit missed, %lld off the closed form\n",
-              total.missed, total.mustHit, total.offClosedForm);
+  std::printf(
+      "sloped plane, %s: %lld of %lld rays that must hit missed, %lld off the closed form, "
+      "%lld found by the exact fallback\n",
+      mode.name, total.missed, total.mustHit, total.offClosedForm, total.fallbackHits);
+  return total;
+}
+
+TEST(Watertight, SlopedPlaneNoRayMissesAndDepthMatchesClosedForm) {
+  const fs::path dir = makeTempDir("plane");
+  const std::string sceneFile = writeSlopedPlane(dir);
+  // Plain and robust-only Embree are traced for the record (issue 10 measured 654 and 32
+  // misses over its own views); only the watertight default must not miss.
+  checkSlopedPlane(sceneFile, kPlain);
+  checkSlopedPlane(sceneFile, kRobustOnly);
+  const Tally total = checkSlopedPlane(sceneFile, kWatertight);
   EXPECT_GT(total.mustHit, 500000);
   EXPECT_EQ(total.missed, 0);
   EXPECT_EQ(total.offClosedForm, 0);
@@ -208,22 +237,32 @@ std::vector<View> roughViews(const Scene& scene) {
   return views;
 }
 
-TEST(Watertight, RoughHeightmapFromInsideItsExtentEveryRayHits) {
-  const fs::path dir = makeTempDir("rough");
-  const Scene scene = Scene::load(writeRoughHeightmap(dir));
-  long long rays = 0, missed = 0;
+long long roughMisses(const std::string& sceneFile, const Mode& mode) {
+  const Scene scene = Scene::load(sceneFile, mode.options);
+  long long rays = 0, missed = 0, fallbackHits = 0;
   for (const View& view : roughViews(scene)) {
     // Every ray points down (pitch <= -60 deg, half the vertical field of view < 24 deg) from
     // at most 100 m above the highest point: it lands within 140 m, well inside the 1 km.
     const Frame frame = render(scene, cameraFor(view), {.depthOnly = true});
     long long viewMissed = 0;
     for (float depth : frame.depth) viewMissed += std::isfinite(depth) ? 0 : 1;
-    if (viewMissed) std::printf("  %s: %lld missed\n", describe(view).c_str(), viewMissed);
+    if (viewMissed && mode.options.exactTerrainFallback)
+      std::printf("  %s: %lld missed\n", describe(view).c_str(), viewMissed);
     rays += (long long)frame.depth.size();
     missed += viewMissed;
+    fallbackHits += (long long)frame.fallback.hits;
   }
-  std::printf("rough heightmap: %lld of %lld rays missed\n", missed, rays);
-  EXPECT_EQ(missed, 0);
+  std::printf("rough heightmap, %s: %lld of %lld rays missed, %lld found by the exact fallback\n",
+              mode.name, missed, rays, fallbackHits);
+  return missed;
+}
+
+TEST(Watertight, RoughHeightmapFromInsideItsExtentEveryRayHits) {
+  const fs::path dir = makeTempDir("rough");
+  const std::string sceneFile = writeRoughHeightmap(dir);
+  roughMisses(sceneFile, kPlain);
+  roughMisses(sceneFile, kRobustOnly);
+  EXPECT_EQ(roughMisses(sceneFile, kWatertight), 0);
   fs::remove_all(dir);
 }
 

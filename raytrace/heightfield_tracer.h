@@ -1,0 +1,57 @@
+#pragma once
+/// Exact double-precision ray casting of a Heightfield's traced surface: the terrain's
+/// fallback when Embree reports a miss, and the independent reference tracer of the tests.
+#include <glm/glm.hpp>
+#include <vector>
+
+namespace warpcheck {
+
+class Heightfield;
+
+/// A hit of HeightfieldTracer::intersect.
+struct TerrainHit {
+  double t = INFINITY;     ///< hit point = origin + t * direction; +inf for no hit
+  glm::dvec3 normal{0.0};  ///< geometric normal of the hit triangle (unnormalised, z >= 0)
+  bool hit() const { return t != INFINITY; }
+};
+
+/// Traces the same triangles Embree traces for the terrain: vertex (ix, iy) at
+/// (float(ix * cell), float(iy * cell), height), each cell split along its south-east to
+/// north-west diagonal into (v0 v1 v3) and (v2 v3 v1) (Heightfield::heightAt). Cells are
+/// walked in ray order by a 2-D DDA (Amanatides & Woo 1987) under a coarse DDA over blocks of
+/// cells that skips blocks the ray passes above or below; each cell's two triangles get
+/// Woop, Benthin & Wald's watertight test (JCGT 2(1), 2013) with sign-exact edge functions,
+/// so a ray through an edge, a vertex or a diagonal hits at least one of the triangles that
+/// share it. Thread-safe and deterministic; keeps a reference to the heightfield.
+class HeightfieldTracer {
+ public:
+  explicit HeightfieldTracer(const Heightfield& heightfield);
+
+  /// The first hit of origin + t * direction with t in (tNear, tFar], or no hit.
+  TerrainHit intersect(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                       double tFar) const;
+
+  /// True if the ray's part with t in (tNear, tFar] enters the terrain's bounding box (its 2-D
+  /// footprint crosses the extent between the lowest and highest vertex): only such rays can
+  /// hit, and only they are re-traced when Embree reports a miss.
+  bool mayHit(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+              double tFar) const;
+
+ private:
+  struct Interval {
+    double begin, end;
+  };
+  Interval clipToBounds(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                        double tFar) const;
+
+  const Heightfield& heightfield_;
+  std::vector<double> xLines_, yLines_;            ///< vertex coordinates, as Embree has them
+  std::vector<double> xBlockLines_, yBlockLines_;  ///< block borders (every kBlockCells)
+  std::vector<float> blockMin_, blockMax_;         ///< height range of each block's vertices
+  int blocksX_ = 0, blocksY_ = 0;
+  float minHeight_ = 0, maxHeight_ = 0;
+
+  friend struct HeightfieldRay;
+};
+
+}  // namespace warpcheck
