@@ -552,9 +552,9 @@ void detail::groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr,
   if (badDepth.load()) throwBadDepth(intr, baseDepth);
 }
 
-void markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
-                    std::span<const float> baseDepth, FlowField& inout,
-                    const OcclusionOptions& options) {
+ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
+                                   std::span<const float> baseDepth, FlowField& inout,
+                                   const OcclusionOptions& options) {
   const Intrinsics& intr = base.intrinsics;
   checkDepthSize(intr, baseDepth);
   const size_t n = size_t(intr.pixelCount());
@@ -590,17 +590,25 @@ void markOcclusions(const Scene& scene, const Camera& base, const Camera& target
     directions[s] = glm::vec3(pWorld - origin);
   });
   std::vector<float> tHit(pixels.size());
-  traceSegments(scene, origin, directions, options.tNear, tHit);
+  std::vector<uint8_t> fromFallback(pixels.size());
+  ExactFallbackCounts fallback =
+      traceSegments(scene, origin, directions, options.tNear, tHit, fromFallback);
 
   const double occludedBelow = 1.0 - options.relTol;
+  fallback.hits = 0;  // count the segments the fallback made occluded, not its self-hits
   for (size_t s = 0; s < pixels.size(); ++s) {
-    if (double(tHit[s]) < occludedBelow) inout.mask[pixels[s]] = uint8_t(PixelClass::Occluded);
+    if (double(tHit[s]) < occludedBelow) {
+      inout.mask[pixels[s]] = uint8_t(PixelClass::Occluded);
+      fallback.hits += fromFallback[s];
+    }
   }
+  return fallback;
 }
 
-void groundTruthWithVisibility(const Scene& scene, const Camera& base, const Camera& target,
-                               std::span<const float> baseDepth, FlowField& out,
-                               const OcclusionOptions& options) {
+ExactFallbackCounts groundTruthWithVisibility(const Scene& scene, const Camera& base,
+                                              const Camera& target,
+                                              std::span<const float> baseDepth, FlowField& out,
+                                              const OcclusionOptions& options) {
   const Intrinsics& a = base.intrinsics;
   const Intrinsics& b = target.intrinsics;
   if (a.width != b.width || a.height != b.height || a.fx != b.fx || a.fy != b.fy || a.cx != b.cx ||
@@ -613,7 +621,7 @@ void groundTruthWithVisibility(const Scene& scene, const Camera& base, const Cam
   }
   const glm::dmat4 g = targetFromBase(base.worldFromCamera, target.worldFromCamera);
   groundTruthFlow(a, baseDepth, g, out);
-  markOcclusions(scene, base, target, baseDepth, out, options);
+  return markOcclusions(scene, base, target, baseDepth, out, options);
 }
 
 }  // namespace warpcheck

@@ -10,6 +10,7 @@
 #include <span>
 
 #include "camera.h"
+#include "exact_fallback.h"
 #include "flow_field.h"
 #include "vector_isa.h"
 
@@ -64,14 +65,18 @@ struct OcclusionOptions {
 /// when a segment traced from the TARGET camera centre towards the base pixel's world point
 /// P = worldFromBase · P_b hits the scene before it (t < 1 − relTol). Other classes are left as
 /// they are (an OutOfFrame pixel stays OutOfFrame whatever its visibility); flow is unchanged.
-void markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
-                    std::span<const float> baseDepth, FlowField& inout,
-                    const OcclusionOptions& options = {});
+/// Returns how many segments the exact terrain fallback re-traced (traceSegments) and, as
+/// `hits`, how many of them it found occluded (not its self-hits at t >= 1 - relTol).
+ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
+                                   std::span<const float> baseDepth, FlowField& inout,
+                                   const OcclusionOptions& options = {});
 
 /// groundTruthFlow with targetFromBase = inverse(target pose) · base pose, then
-/// markOcclusions. Base and target intrinsics must be equal (InputError otherwise).
-void groundTruthWithVisibility(const Scene& scene, const Camera& base, const Camera& target,
-                               std::span<const float> baseDepth, FlowField& out,
-                               const OcclusionOptions& options = {});
+/// markOcclusions (whose fallback counts it returns). Base and target intrinsics must be
+/// equal (InputError otherwise).
+ExactFallbackCounts groundTruthWithVisibility(const Scene& scene, const Camera& base,
+                                              const Camera& target,
+                                              std::span<const float> baseDepth, FlowField& out,
+                                              const OcclusionOptions& options = {});
 
 }  // namespace warpcheck

@@ -13,15 +13,21 @@ namespace {
 // Cells per side of a block of the coarse DDA: small enough that a sky ray near the horizon
 // skips whole blocks above the terrain, large enough that the block walk stays short.
 constexpr int kBlockCells = 16;
+// Blocks per side of a superblock (the top level: 128 cells), so that a ray well above the
+// terrain leaves it in a few steps.
+constexpr int kSuperBlocks = 8;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// a * b - c * d with Kahan's fma algorithm: relative error at most 2 ulp (Jeannerod, Louvet &
-// Muller, Math. Comp. 82, 2013), so the sign is exact and the result is zero exactly when
-// a * b = c * d. Woop et al. (2013, §3.3) recompute near-zero edge functions in higher
-// precision for the same reason: edges and vertices are then decided consistently.
+// a * b - c * d with an exact sign, zero exactly when a * b = c * d: edges and vertices are
+// then decided consistently by every triangle sharing them (Woop et al. 2013, §3.3, recompute
+// near-zero edge functions in higher precision for the same reason). The plain difference has
+// an error below 3 ulps of |a b| + |c d|, so its sign is certain when it is larger than that
+// (a static filter, Shewchuk 1997); otherwise Kahan's fma algorithm, whose relative error is at
+// most 2 ulps (Jeannerod, Louvet & Muller, Math. Comp. 82, 2013), settles it.
 double differenceOfProducts(double a, double b, double c, double d) {
-  const double cd = c * d;
+  const double ab = a * b, cd = c * d, plain = ab - cd;
+  if (std::abs(plain) > 0x1p-50 * (std::abs(ab) + std::abs(cd))) return plain;
   const double error = std::fma(-c, d, cd);  // cd - c * d, exactly
   return std::fma(a, b, -cd) + error;
 }
@@ -101,9 +107,11 @@ struct HeightfieldRay {
 
   // The two triangles of cell (ix, iy), split as Embree splits quads and grid cells:
   // (v0 v1 v3) and (v2 v3 v1), v0 south-west, counter-clockwise seen from above.
-  bool intersectCell(int ix, int iy) {
+  bool intersectCell(int ix, int iy, double tEnter, double tExit) {
     const glm::dvec3 w0 = vertex(ix, iy), w1 = vertex(ix + 1, iy);
     const glm::dvec3 w2 = vertex(ix + 1, iy + 1), w3 = vertex(ix, iy + 1);
+    const double lo = std::min({w0.z, w1.z, w2.z, w3.z}), hi = std::max({w0.z, w1.z, w2.z, w3.z});
+    if (!mayHitHeights(lo, hi, tEnter, tExit)) return false;
     const glm::dvec3 r0 = toRaySpace(w0), r1 = toRaySpace(w1);
     const glm::dvec3 r2 = toRaySpace(w2), r3 = toRaySpace(w3);
     intersectTriangle(r0, r1, r3, w0, w1, w3);
@@ -152,14 +160,32 @@ struct HeightfieldRay {
     }
   }
 
-  // A block can hold a hit only if the ray's height range over it meets the block's.
-  bool mayHitBlock(int bx, int by, double tEnter, double tExit) const {
-    const size_t b = size_t(by) * size_t(tracer.blocksX_) + size_t(bx);
+  // A block or cell can hold a hit only if the ray's height range over its t range meets
+  // the range of its vertex heights.
+  bool mayHitHeights(double minZ, double maxZ, double tEnter, double tExit) const {
     const double za = origin.z + tEnter * direction.z, zb = origin.z + tExit * direction.z;
     const double lo = std::min(za, zb), hi = std::max(za, zb);
-    // The block's t range comes from rounded divisions: widen by far more than their error.
+    // The t range comes from rounded divisions: widen by far more than their error.
     const double margin = 1e-6 * (1.0 + std::abs(lo) + std::abs(hi));
-    return lo <= double(tracer.blockMax_[b]) + margin && hi >= double(tracer.blockMin_[b]) - margin;
+    return lo <= maxZ + margin && hi >= minZ - margin;
+  }
+
+  bool mayHitBlock(int bx, int by, double tEnter, double tExit) const {
+    const size_t b = size_t(by) * size_t(tracer.blocksX_) + size_t(bx);
+    return mayHitHeights(tracer.blockMin_[b], tracer.blockMax_[b], tEnter, tExit);
+  }
+
+  bool traceSuperblock(int superX, int superY, double tEnter, double tExit) {
+    const size_t s = size_t(superY) * size_t(tracer.supersX_) + size_t(superX);
+    if (!mayHitHeights(tracer.superMin_[s], tracer.superMax_[s], tEnter, tExit)) return false;
+    const int x0 = superX * kSuperBlocks, y0 = superY * kSuperBlocks;
+    const GridLines blocks{
+        tracer.xBlockLines_.data() + x0, std::min(kSuperBlocks, tracer.blocksX_ - x0),
+        tracer.yBlockLines_.data() + y0, std::min(kSuperBlocks, tracer.blocksY_ - y0)};
+    const double pad = 1e-9 * (1.0 + std::abs(tEnter) + std::abs(tExit));
+    return walk(blocks, tEnter - pad, tExit + pad, [&](int i, int j, double t0, double t1) {
+      return traceBlock(x0 + i, y0 + j, t0 - pad, t1 + pad);
+    });
   }
 
   bool traceBlock(int bx, int by, double tEnter, double tExit) {
@@ -169,17 +195,18 @@ struct HeightfieldRay {
     const GridLines cells{tracer.xLines_.data() + x0, std::min(kBlockCells, cols - 1 - x0),
                           tracer.yLines_.data() + y0, std::min(kBlockCells, rows - 1 - y0)};
     const double pad = 1e-9 * (1.0 + std::abs(tEnter) + std::abs(tExit));
-    return walk(cells, tEnter - pad, tExit + pad,
-                [&](int i, int j, double, double) { return intersectCell(x0 + i, y0 + j); });
+    return walk(cells, tEnter - pad, tExit + pad, [&](int i, int j, double t0, double t1) {
+      return intersectCell(x0 + i, y0 + j, t0 - pad, t1 + pad);
+    });
   }
 
   TerrainHit trace() {
     const auto span = tracer.clipToBounds(origin, direction, tNear, tFar);
     if (!(span.begin <= span.end)) return best;
-    const GridLines blocks{tracer.xBlockLines_.data(), tracer.blocksX_, tracer.yBlockLines_.data(),
-                           tracer.blocksY_};
-    walk(blocks, span.begin, span.end, [&](int bx, int by, double tEnter, double tExit) {
-      return traceBlock(bx, by, tEnter, tExit);
+    const GridLines supers{tracer.xSuperLines_.data(), tracer.supersX_, tracer.ySuperLines_.data(),
+                           tracer.supersY_};
+    walk(supers, span.begin, span.end, [&](int superX, int superY, double tEnter, double tExit) {
+      return traceSuperblock(superX, superY, tEnter, tExit);
     });
     return best;
   }
@@ -194,11 +221,11 @@ std::vector<double> vertexLines(int count, double cellM) {
   return lines;
 }
 
-// Every kBlockCells-th vertex line, and the last one.
-std::vector<double> blockLines(const std::vector<double>& lines, int blocks) {
+// Every `step`-th line, and the last one.
+std::vector<double> everyNthLine(const std::vector<double>& lines, int step, int blocks) {
   std::vector<double> out(size_t(blocks) + 1);
   for (int b = 0; b <= blocks; ++b)
-    out[size_t(b)] = lines[size_t(std::min(b * kBlockCells, int(lines.size()) - 1))];
+    out[size_t(b)] = lines[size_t(std::min(b * step, int(lines.size()) - 1))];
   return out;
 }
 
@@ -212,8 +239,8 @@ HeightfieldTracer::HeightfieldTracer(const Heightfield& hf)
       blocksY_((hf.rows() - 2) / kBlockCells + 1),
       minHeight_(hf.minHeight()),
       maxHeight_(hf.maxHeight()) {
-  xBlockLines_ = blockLines(xLines_, blocksX_);
-  yBlockLines_ = blockLines(yLines_, blocksY_);
+  xBlockLines_ = everyNthLine(xLines_, kBlockCells, blocksX_);
+  yBlockLines_ = everyNthLine(yLines_, kBlockCells, blocksY_);
   blockMin_.assign(size_t(blocksX_) * size_t(blocksY_), std::numeric_limits<float>::infinity());
   blockMax_.assign(blockMin_.size(), -std::numeric_limits<float>::infinity());
   // A block's range covers its border vertices too (they belong to its cells).
@@ -229,6 +256,24 @@ HeightfieldTracer::HeightfieldTracer(const Heightfield& hf)
           blockMax_[b] = std::max(blockMax_[b], h);
         }
       }
+    }
+  }
+  buildSuperblocks();
+}
+
+void HeightfieldTracer::buildSuperblocks() {
+  supersX_ = (blocksX_ - 1) / kSuperBlocks + 1;
+  supersY_ = (blocksY_ - 1) / kSuperBlocks + 1;
+  xSuperLines_ = everyNthLine(xBlockLines_, kSuperBlocks, supersX_);
+  ySuperLines_ = everyNthLine(yBlockLines_, kSuperBlocks, supersY_);
+  superMin_.assign(size_t(supersX_) * size_t(supersY_), std::numeric_limits<float>::infinity());
+  superMax_.assign(superMin_.size(), -std::numeric_limits<float>::infinity());
+  for (int by = 0; by < blocksY_; ++by) {
+    for (int bx = 0; bx < blocksX_; ++bx) {
+      const size_t b = size_t(by) * size_t(blocksX_) + size_t(bx);
+      const size_t s = size_t(by / kSuperBlocks) * size_t(supersX_) + size_t(bx / kSuperBlocks);
+      superMin_[s] = std::min(superMin_[s], blockMin_[b]);
+      superMax_[s] = std::max(superMax_[s], blockMax_[b]);
     }
   }
 }

@@ -18,11 +18,11 @@ struct TerrainHit {
 /// Traces the same triangles Embree traces for the terrain: vertex (ix, iy) at
 /// (float(ix * cell), float(iy * cell), height), each cell split along its south-east to
 /// north-west diagonal into (v0 v1 v3) and (v2 v3 v1) (Heightfield::heightAt). Cells are
-/// walked in ray order by a 2-D DDA (Amanatides & Woo 1987) under a coarse DDA over blocks of
-/// cells that skips blocks the ray passes above or below; each cell's two triangles get
-/// Woop, Benthin & Wald's watertight test (JCGT 2(1), 2013) with sign-exact edge functions,
-/// so a ray through an edge, a vertex or a diagonal hits at least one of the triangles that
-/// share it. Thread-safe and deterministic; keeps a reference to the heightfield.
+/// walked in ray order by a 2-D DDA (Amanatides & Woo 1987) under coarser DDAs over blocks
+/// and superblocks of cells that skip the ones the ray passes above or below; each cell's two
+/// triangles get Woop, Benthin & Wald's watertight test (JCGT 2(1), 2013) with sign-exact edge
+/// functions, so a ray through an edge, a vertex or a diagonal hits at least one of the triangles
+/// that share it. Thread-safe and deterministic; keeps a reference to the heightfield.
 class HeightfieldTracer {
  public:
   explicit HeightfieldTracer(const Heightfield& heightfield);
@@ -44,11 +44,16 @@ class HeightfieldTracer {
   Interval clipToBounds(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
                         double tFar) const;
 
+  void buildSuperblocks();
+
   const Heightfield& heightfield_;
   std::vector<double> xLines_, yLines_;            ///< vertex coordinates, as Embree has them
   std::vector<double> xBlockLines_, yBlockLines_;  ///< block borders (every kBlockCells)
   std::vector<float> blockMin_, blockMax_;         ///< height range of each block's vertices
   int blocksX_ = 0, blocksY_ = 0;
+  std::vector<double> xSuperLines_, ySuperLines_;  ///< superblock borders (every kSuperBlocks)
+  std::vector<float> superMin_, superMax_;         ///< height range of each superblock
+  int supersX_ = 0, supersY_ = 0;
   float minHeight_ = 0, maxHeight_ = 0;
 
   friend struct HeightfieldRay;

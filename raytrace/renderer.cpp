@@ -67,8 +67,10 @@ void setTerrainHit(RTCRayHit16& rh, int k, const TerrainHit& hit, unsigned terra
 // The exact terrain fallback (renderer.h): every valid lane Embree missed, or hit at a
 // non-finite distance, over (tnear, tFar] is re-traced by the scene's HeightfieldTracer on
 // the very same float ray. Lanes Embree hit are left alone, so no hit pixel changes.
+// Bit k of `hitLanes` is set for each lane the fallback turned into a hit.
 ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPacketSize],
-                                         RTCRayHit16& rh, float tFar) {
+                                         RTCRayHit16& rh, float tFar, uint32_t& hitLanes) {
+  hitLanes = 0;
   ExactFallbackCounts counts;
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
   for (int k = 0; k < kPacketSize; ++k) {
@@ -84,6 +86,7 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
     const TerrainHit hit = tracer->intersect(o, d, tNear, tFar);
     if (!hit.hit()) continue;
     ++counts.hits;
+    hitLanes |= 1u << k;
     setTerrainHit(rh, k, hit, scene.terrainGeomId());
   }
   return counts;
@@ -182,7 +185,8 @@ struct TileRenderer {
     alignas(64) int valid[kPacketSize];
     rays.fill(rh, valid, px, py);
     rtcIntersect16(valid, scene.handle(), &context, &rh);
-    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf));
+    uint32_t fallbackLanes = 0;
+    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes));
     // Every pixel is written, hit or miss, so a reused frame needs no clearing (renderInto).
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
@@ -299,8 +303,9 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
 
 ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
                                   std::span<const glm::vec3> directions, float tNear,
-                                  std::span<float> tHit) {
-  if (directions.size() != tHit.size()) {
+                                  std::span<float> tHit, std::span<uint8_t> fromFallback) {
+  if (directions.size() != tHit.size() ||
+      (!fromFallback.empty() && fromFallback.size() != tHit.size())) {
     throw RuntimeFailure(
         fmt::format("traceSegments: {} directions but {} outputs", directions.size(), tHit.size()));
   }
@@ -323,11 +328,13 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
             setLane(rh, k, o, d, tNear, 1.0f);
           }
           rtcIntersect16(valid, scene.handle(), &context, &rh);
-          fallback.add(retraceTerrainMisses(scene, valid, rh, 1.0f));
+          uint32_t fallbackLanes = 0;
+          fallback.add(retraceTerrainMisses(scene, valid, rh, 1.0f, fallbackLanes));
           for (int k = 0; k < kPacketSize; ++k) {
             const size_t i = p * kPacketSize + k;
             if (i < directions.size())
               tHit[i] = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID ? rh.ray.tfar[k] : kInf;
+            if (i < fromFallback.size()) fromFallback[i] = uint8_t((fallbackLanes >> k) & 1u);
           }
         }
       });

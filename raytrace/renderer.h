@@ -36,9 +36,10 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
 /// Traces rays from one world-space origin along (unnormalised) world-space directions,
 /// each over t in (tNear, 1]; writes the hit parameter t (so the hit point is
 /// origin + t * direction) or +inf where nothing is hit before t = 1. Used for occlusion tests
-/// towards known points. Parallel over TBB, packets of 16, deterministic.
+/// towards known points. Parallel over TBB, packets of 16, deterministic. If `fromFallback`
+/// is given (same size), it is set to 1 where the hit came from the exact terrain fallback.
 ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
                                   std::span<const glm::vec3> directions, float tNear,
-                                  std::span<float> tHit);
+                                  std::span<float> tHit, std::span<uint8_t> fromFallback = {});
 
 }  // namespace warpcheck

@@ -170,6 +170,8 @@ nlohmann::json sequenceJson(const SequenceResult& s) {
                     {"incremental_depth_image_warp", s.timings.incrementalDepthImageWarpS},
                     {"linearized_flow", s.timings.linearizedFlowS},
                     {"incremental_linearized_flow", s.timings.incrementalLinearizedFlowS}};
+  j["fallback_rays"] = s.fallback.hits;
+  j["fallback_traced_rays"] = s.fallback.traced;
   j["predictor_max_abs_error_px"] = {{"sample", s.predictorErrorSamplePx},
                                      {"bound", s.predictorErrorBoundPx}};
   if (s.longestIntervalUnderThreshold > 0) {
@@ -272,7 +274,13 @@ std::string resultsJson(const ExperimentConfig& c, const std::vector<SequenceRes
       "sequence (setup included for the linearized flow), minimum of timing_repeats runs, "
       "summed over intervals; timings vary between runs, every error metric is bit-identical";
   j["sequences"] = nlohmann::json::array();
-  for (const SequenceResult& s : results) j["sequences"].push_back(sequenceJson(s));
+  ExactFallbackCounts fallback;
+  for (const SequenceResult& s : results) {
+    j["sequences"].push_back(sequenceJson(s));
+    fallback += s.fallback;
+  }
+  j["fallback_rays"] = fallback.hits;
+  j["fallback_traced_rays"] = fallback.traced;
   return j.dump(1) + "\n";
 }
 

@@ -124,6 +124,7 @@ class SequenceRunner {
     RenderOptions ro;
     ro.depthOnly = !options_.imageMetrics;
     base_.image = render(scene_, path_.cameraAt(k), ro);
+    result_.fallback += base_.image.fallback;
     base_.command = commandedMotion(path_, k);
     base_.p0 = linearizationPoint(base_.command, expected);
     const Intrinsics& in = path_.intrinsics;
@@ -163,7 +164,7 @@ class SequenceRunner {
     const Camera baseCamera = path_.cameraAt(base_.frame), target = path_.cameraAt(k);
     rec.groundTruthS = timeOnce([&] {
       if (options_.occlusion) {
-        groundTruthWithVisibility(scene_, baseCamera, target, depth, gt_, {});
+        result_.fallback += groundTruthWithVisibility(scene_, baseCamera, target, depth, gt_, {});
       } else {
         groundTruthFlow(in, depth,
                         targetFromBase(baseCamera.worldFromCamera, target.worldFromCamera), gt_);
@@ -189,6 +190,7 @@ class SequenceRunner {
   /// PSNR on covered pixels whose source is visible (`noc`), and the hole fraction.
   void measureImage(const Camera& target, FrameRecord& rec) {
     renderInto(scene_, target, {}, truth_);
+    result_.fallback += truth_.fallback;
     // Forward motion stretches the image; like the paper (§4.1) we fill the stretch, here with
     // the 2x2 footprint, when points approach the camera (Tz < 0).
     SplatOptions so;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "exact_fallback.h"
 #include "experiment.h"
 #include "gain.h"
 #include "metrics.h"
@@ -71,6 +72,10 @@ struct SequenceResult {
   /// Longest open-loop interval keeping the total error under the threshold (0: not searched).
   int longestIntervalUnderThreshold = 0;
   bool longestIntervalCapped = false;  ///< the search hit the sequence length
+  /// Rays of this sequence's renders and occlusion segments that Embree missed and the exact
+  /// terrain traversal re-traced (renderer.h). `hits`: primary rays it turned into terrain
+  /// hits plus segments it found occluded — rays Embree alone would have got wrong.
+  ExactFallbackCounts fallback;
   WorstFrame worst;
 };
 

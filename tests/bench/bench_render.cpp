@@ -4,7 +4,10 @@
 //    camera, packets and TBB tiling that writes nothing but depth (goal: depth-only >= 0.9x);
 //  - the terrain geometry choice: grid vs triangles vs quads on the hills terrain alone —
 //    build seconds, Embree bytes per triangle and depth-only rays/s;
-//  - scene build time and peak RSS (getrusage ru_maxrss) as counters.
+//  - scene build time and peak RSS (getrusage ru_maxrss) as counters;
+//  - watertightness (issue 10): the bare loop and depth-only render without robust mode and
+//    exact fallback ("Plain"), and the exact heightfield traversal's cost per ray, both over
+//    the rays the fallback re-traces in the benchmark view and over every primary ray.
 // Run: build/<dir>/tests/bench/bench_render --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -14,6 +17,7 @@
 #include <tbb/parallel_for.h>
 #include <xmmintrin.h>
 
+#include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
@@ -22,6 +26,7 @@
 
 #include "camera.h"
 #include "frame.h"
+#include "heightfield_tracer.h"
 #include "renderer.h"
 #include "scene.h"
 #include "scene_desc.h"
@@ -37,19 +42,23 @@ double peakRssMegabytes() {
   return usage.ru_maxrss / 1024.0;  // ru_maxrss is in kilobytes on Linux
 }
 
-// Scenes are built once per variant and kept for the whole run.
+// Scenes are built once per variant and kept for the whole run. "full" is the default scene
+// as warpcheck traces it; "full-plain" the same without robust mode and exact fallback.
 const Scene& hillsScene(const std::string& variant) {
   static std::map<std::string, std::unique_ptr<Scene>> scenes;
   auto& slot = scenes[variant];
   if (!slot) {
     SceneDesc desc = loadSceneDesc(kHills);
-    if (variant != "full") {
+    const bool plain = variant == "full-plain";
+    SceneBuildOptions options;
+    if (plain) options = {.robust = false, .exactTerrainFallback = false};
+    if (variant != "full" && !plain) {
       desc.forest.reset();  // terrain only: bytes and speed of the terrain geometry alone
       desc.terrain.geometry = variant == "triangles" ? TerrainGeometry::Triangles
                               : variant == "quads"   ? TerrainGeometry::Quads
                                                      : TerrainGeometry::Grid;
     }
-    slot = std::make_unique<Scene>(std::move(desc));
+    slot = std::make_unique<Scene>(std::move(desc), options);
   }
   return *slot;
 }
@@ -132,8 +141,8 @@ void setRayCounters(benchmark::State& state, const Camera& camera) {
   state.counters["peak_rss_MB"] = peakRssMegabytes();
 }
 
-void BM_BareIntersect16(benchmark::State& state) {
-  const Scene& scene = hillsScene("full");
+void BM_BareIntersect16(benchmark::State& state, const std::string& variant) {
+  const Scene& scene = hillsScene(variant);
   const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
   std::vector<float> depth(camera.intrinsics.pixelCount());
   for (auto _ : state) {
@@ -143,8 +152,8 @@ void BM_BareIntersect16(benchmark::State& state) {
   setRayCounters(state, camera);
 }
 
-void BM_RenderDepthOnly(benchmark::State& state) {
-  const Scene& scene = hillsScene("full");
+void BM_RenderDepthOnly(benchmark::State& state, const std::string& variant) {
+  const Scene& scene = hillsScene(variant);
   const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
   Frame frame;  // reused, like the bare loop's depth buffer (renderInto)
   for (auto _ : state) {
@@ -152,6 +161,57 @@ void BM_RenderDepthOnly(benchmark::State& state) {
     benchmark::DoNotOptimize(frame.depth.data());
   }
   setRayCounters(state, camera);
+  state.counters["fallback_traced"] = double(frame.fallback.traced);
+  state.counters["fallback_hits"] = double(frame.fallback.hits);
+}
+
+// The float primary rays of the benchmark view, as the renderer builds them.
+struct FloatRay {
+  glm::dvec3 origin, direction;
+};
+FloatRay primaryRay(const Camera& camera, int i, int j) {
+  const glm::dvec3 d = glm::dmat3(camera.worldFromCamera) * camera.directionAt(i + 0.5, j + 0.5);
+  return {glm::dvec3(glm::vec3(camera.position())), glm::dvec3(glm::vec3(d))};
+}
+
+// The rays the exact fallback re-traces in the benchmark view: Embree misses whose ray enters
+// the terrain's box (mostly sky just above the horizon; taken from the plain scene, whose
+// misses differ from robust mode's by a handful of rays), or, with `allRays`, every primary
+// ray.
+std::vector<FloatRay> exactTraversalRays(const Scene& scene, const Camera& camera, bool allRays) {
+  const Frame embree = render(hillsScene("full-plain"), camera, {.depthOnly = true});
+  const HeightfieldTracer& tracer = *scene.exactTerrainFallback();
+  std::vector<FloatRay> rays;
+  for (int j = 0; j < camera.intrinsics.height; ++j) {
+    for (int i = 0; i < camera.intrinsics.width; ++i) {
+      const FloatRay r = primaryRay(camera, i, j);
+      const bool missed = !std::isfinite(embree.depth[size_t(j) * camera.intrinsics.width + i]);
+      if (allRays || (missed && tracer.mayHit(r.origin, r.direction, 0.0, INFINITY)))
+        rays.push_back(r);
+    }
+  }
+  return rays;
+}
+
+// One thread, one ray at a time: the exact traversal's cost per ray (items = rays).
+void BM_ExactTraversal(benchmark::State& state, bool allRays) {
+  const Scene& scene = hillsScene("full");
+  const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
+  const std::vector<FloatRay> rays = exactTraversalRays(scene, camera, allRays);
+  const HeightfieldTracer& tracer = *scene.exactTerrainFallback();
+  size_t hits = 0;
+  for (auto _ : state) {
+    hits = 0;
+    for (const FloatRay& r : rays)
+      hits += tracer.intersect(r.origin, r.direction, 0.0, INFINITY).hit();
+    benchmark::DoNotOptimize(hits);
+  }
+  state.SetItemsProcessed(state.iterations() * int64_t(rays.size()));
+  state.counters["rays"] = double(rays.size());
+  state.counters["hits"] = double(hits);
+  state.counters["ns_per_ray"] =
+      benchmark::Counter(double(state.iterations()) * double(rays.size()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 // Full shading: primary rays plus one shadow ray per lit hit; items = primary rays.
@@ -209,8 +269,12 @@ void resolutions(benchmark::internal::Benchmark* b) {
   b->Args({320, 240})->Args({1920, 1080})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
 
-BENCHMARK(BM_BareIntersect16)->Apply(resolutions);
-BENCHMARK(BM_RenderDepthOnly)->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_BareIntersect16, robust, std::string("full"))->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_RenderDepthOnly, watertight, std::string("full"))->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_BareIntersect16, plain, std::string("full-plain"))->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_RenderDepthOnly, plain, std::string("full-plain"))->Apply(resolutions);
+BENCHMARK_CAPTURE(BM_ExactTraversal, fallback_rays, false)->Args({320, 240})->UseRealTime();
+BENCHMARK_CAPTURE(BM_ExactTraversal, all_rays, true)->Args({320, 240})->UseRealTime();
 BENCHMARK(BM_RenderFull)->Apply(resolutions);
 BENCHMARK(BM_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_CAPTURE(BM_TerrainGeometry, grid, std::string("grid"))
