@@ -305,6 +305,34 @@ bool HeightfieldTracer::mayHit(const glm::dvec3& origin, const glm::dvec3& direc
   return span.begin <= span.end;
 }
 
+double HeightfieldTracer::surfaceHeight(double x, double y) const {
+  const int ix = cellIndex(xLines_.data(), heightfield_.cols() - 1, x);
+  const int iy = cellIndex(yLines_.data(), heightfield_.rows() - 1, y);
+  const size_t i = size_t(ix), j = size_t(iy);
+  const double u = std::clamp((x - xLines_[i]) / (xLines_[i + 1] - xLines_[i]), 0.0, 1.0);
+  const double v = std::clamp((y - yLines_[j]) / (yLines_[j + 1] - yLines_[j]), 0.0, 1.0);
+  const double h0 = heightfield_.at(ix, iy), h1 = heightfield_.at(ix + 1, iy);
+  const double h2 = heightfield_.at(ix + 1, iy + 1), h3 = heightfield_.at(ix, iy + 1);
+  // The split of intersectCell: (v0 v1 v3) below the diagonal u + v = 1, (v2 v3 v1) above.
+  if (u + v <= 1.0) return h0 + u * (h1 - h0) + v * (h3 - h0);
+  return h2 + (1.0 - u) * (h3 - h2) + (1.0 - v) * (h1 - h2);
+}
+
+bool HeightfieldTracer::mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction,
+                                      double tNear, double tFar) const {
+  const Interval span = clipToBounds(origin, direction, tNear, tFar);
+  if (!(span.begin <= span.end)) return false;
+  if (!std::isfinite(span.end)) return true;  // no exit to test: let the traversal decide
+  auto side = [&](double t) {
+    const glm::dvec3 p = origin + t * direction;
+    const double above = p.z - surfaceHeight(p.x, p.y);
+    // Within rounding of the surface counts as both sides.
+    return std::abs(above) <= 1e-9 * (1.0 + std::abs(p.z)) ? 0 : above > 0 ? 1 : -1;
+  };
+  const int first = side(span.begin), last = side(span.end);
+  return first == 0 || last == 0 || first != last;
+}
+
 TerrainHit HeightfieldTracer::intersect(const glm::dvec3& origin, const glm::dvec3& direction,
                                         double tNear, double tFar) const {
   return HeightfieldRay(*this, origin, direction, tNear, tFar).trace();

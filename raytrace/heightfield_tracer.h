@@ -37,6 +37,16 @@ class HeightfieldTracer {
   bool mayHit(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
               double tFar) const;
 
+  /// True if that part of the ray starts and ends on different sides of the surface, or
+  /// within rounding of it: it crosses the surface an odd number of times, so it must hit,
+  /// and an Embree miss of it is a leak. (A ray ending on the side it started crosses an even
+  /// number of times — none for every ray that truly misses.)
+  bool mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                     double tFar) const;
+
+  /// Height of the traced surface at (x, y) on the float vertex grid; clamps to the border.
+  double surfaceHeight(double x, double y) const;
+
  private:
   struct Interval {
     double begin, end;

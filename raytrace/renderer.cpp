@@ -75,13 +75,17 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
   for (int k = 0; k < kPacketSize; ++k) {
     if (!valid[k] || !embreeMissed(rh, k)) continue;
+    const bool plainMiss = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;  // a hit at a non-finite distance is no hit
     rh.ray.tfar[k] = tFar;
     if (!tracer) continue;
     const glm::dvec3 o(rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]);
     const glm::dvec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
     const double tNear = rh.ray.tnear[k];
-    if (!tracer->mayHit(o, d, tNear, tFar)) continue;
+    // A plain miss is re-traced if the ray must have crossed the surface (an odd number of
+    // times); a hit at a non-finite distance whenever it may hit at all.
+    if (plainMiss ? !tracer->mayChangeSide(o, d, tNear, tFar) : !tracer->mayHit(o, d, tNear, tFar))
+      continue;
     ++counts.traced;
     const TerrainHit hit = tracer->intersect(o, d, tNear, tFar);
     if (!hit.hit()) continue;

@@ -174,10 +174,10 @@ FloatRay primaryRay(const Camera& camera, int i, int j) {
   return {glm::dvec3(glm::vec3(camera.position())), glm::dvec3(glm::vec3(d))};
 }
 
-// The rays the exact fallback re-traces in the benchmark view: Embree misses whose ray enters
-// the terrain's box (mostly sky just above the horizon; taken from the plain scene, whose
-// misses differ from robust mode's by a handful of rays), or, with `allRays`, every primary
-// ray.
+// Embree's misses in the benchmark view whose ray enters the terrain's box (mostly sky just
+// above the horizon; from the plain scene, whose misses differ from robust mode's by a
+// handful of rays): the rays the fallback screens with its side test. With `allRays`, every
+// primary ray: the traversal's cost on rays that hit, i.e. per re-traced ray.
 std::vector<FloatRay> exactTraversalRays(const Scene& scene, const Camera& camera, bool allRays) {
   const Frame embree = render(hillsScene("full-plain"), camera, {.depthOnly = true});
   const HeightfieldTracer& tracer = *scene.exactTerrainFallback();
@@ -193,7 +193,8 @@ std::vector<FloatRay> exactTraversalRays(const Scene& scene, const Camera& camer
   return rays;
 }
 
-// One thread, one ray at a time: the exact traversal's cost per ray (items = rays).
+// One thread, one ray at a time: the exact traversal's cost per ray (items = rays); on the
+// box misses this is what re-tracing every one of them would cost.
 void BM_ExactTraversal(benchmark::State& state, bool allRays) {
   const Scene& scene = hillsScene("full");
   const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
@@ -209,6 +210,26 @@ void BM_ExactTraversal(benchmark::State& state, bool allRays) {
   state.SetItemsProcessed(state.iterations() * int64_t(rays.size()));
   state.counters["rays"] = double(rays.size());
   state.counters["hits"] = double(hits);
+  state.counters["ns_per_ray"] =
+      benchmark::Counter(double(state.iterations()) * double(rays.size()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+// The fallback's screening of a miss (HeightfieldTracer::mayChangeSide), per box miss.
+void BM_FallbackSideTest(benchmark::State& state) {
+  const Scene& scene = hillsScene("full");
+  const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
+  const std::vector<FloatRay> rays = exactTraversalRays(scene, camera, false);
+  const HeightfieldTracer& tracer = *scene.exactTerrainFallback();
+  size_t retraced = 0;
+  for (auto _ : state) {
+    retraced = 0;
+    for (const FloatRay& r : rays)
+      retraced += tracer.mayChangeSide(r.origin, r.direction, 0.0, INFINITY);
+    benchmark::DoNotOptimize(retraced);
+  }
+  state.counters["rays"] = double(rays.size());
+  state.counters["retraced"] = double(retraced);
   state.counters["ns_per_ray"] =
       benchmark::Counter(double(state.iterations()) * double(rays.size()),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
@@ -273,7 +294,8 @@ BENCHMARK_CAPTURE(BM_BareIntersect16, robust, std::string("full"))->Apply(resolu
 BENCHMARK_CAPTURE(BM_RenderDepthOnly, watertight, std::string("full"))->Apply(resolutions);
 BENCHMARK_CAPTURE(BM_BareIntersect16, plain, std::string("full-plain"))->Apply(resolutions);
 BENCHMARK_CAPTURE(BM_RenderDepthOnly, plain, std::string("full-plain"))->Apply(resolutions);
-BENCHMARK_CAPTURE(BM_ExactTraversal, fallback_rays, false)->Args({320, 240})->UseRealTime();
+BENCHMARK_CAPTURE(BM_ExactTraversal, box_misses, false)->Args({320, 240})->UseRealTime();
+BENCHMARK(BM_FallbackSideTest)->Args({320, 240})->UseRealTime();
 BENCHMARK_CAPTURE(BM_ExactTraversal, all_rays, true)->Args({320, 240})->UseRealTime();
 BENCHMARK(BM_RenderFull)->Apply(resolutions);
 BENCHMARK(BM_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
