@@ -318,13 +318,36 @@ double HeightfieldTracer::surfaceHeight(double x, double y) const {
   return h2 + (1.0 - u) * (h3 - h2) + (1.0 - v) * (h1 - h2);
 }
 
+bool HeightfieldTracer::risesOutThroughTop(const glm::dvec3& o, const glm::dvec3& d, double tNear,
+                                           double tFar) const {
+  const double x0 = xLines_.front(), x1 = xLines_.back(), y0 = yLines_.front(), y1 = yLines_.back();
+  const bool inside = o.x >= x0 && o.x <= x1 && o.y >= y0 && o.y <= y1 &&
+                      o.z >= double(minHeight_) && o.z <= double(maxHeight_);
+  if (!(d.z > 0) || !inside || tNear != 0) return false;
+  const double tTop = (double(maxHeight_) - o.z) / d.z;
+  if (!(tTop <= tFar)) return false;
+  const double x = o.x + tTop * d.x, y = o.y + tTop * d.y;
+  return x > x0 && x < x1 && y > y0 && y < y1;
+}
+
 bool HeightfieldTracer::mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction,
                                       double tNear, double tFar) const {
+  // The common sky ray, cheaply: from inside the box up through its top, above everything
+  // there, so it changed side only if it started below the surface.
+  if (risesOutThroughTop(origin, direction, tNear, tFar)) {
+    const double above = origin.z - surfaceHeight(origin.x, origin.y);
+    return !(above > 1e-9 * (1.0 + std::abs(origin.z)));
+  }
   const Interval span = clipToBounds(origin, direction, tNear, tFar);
   if (!(span.begin <= span.end)) return false;
   if (!std::isfinite(span.end)) return true;  // no exit to test: let the traversal decide
   auto side = [&](double t) {
     const glm::dvec3 p = origin + t * direction;
+    // Above the highest or below the lowest vertex needs no look-up: most sky rays leave the
+    // box through its top, and a look-up far from the camera is a cache miss.
+    const double margin = 1e-6 * (1.0 + std::abs(p.z));
+    if (p.z > double(maxHeight_) + margin) return 1;
+    if (p.z < double(minHeight_) - margin) return -1;
     const double above = p.z - surfaceHeight(p.x, p.y);
     // Within rounding of the surface counts as both sides.
     return std::abs(above) <= 1e-9 * (1.0 + std::abs(p.z)) ? 0 : above > 0 ? 1 : -1;

@@ -51,6 +51,9 @@ class HeightfieldTracer {
   struct Interval {
     double begin, end;
   };
+  /// True if the ray starts inside the box at t = 0 and leaves it through its top face.
+  bool risesOutThroughTop(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                          double tFar) const;
   Interval clipToBounds(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
                         double tFar) const;
 
