@@ -6,8 +6,9 @@
 //    build seconds, Embree bytes per triangle and depth-only rays/s;
 //  - scene build time and peak RSS (getrusage ru_maxrss) as counters;
 //  - watertightness (issue 10): the bare loop and depth-only render without robust mode and
-//    exact fallback ("Plain"), and the exact heightfield traversal's cost per ray, both over
-//    the rays the fallback re-traces in the benchmark view and over every primary ray.
+//    exact fallback ("plain"); the exact heightfield traversal's cost per ray over every
+//    primary ray of the benchmark view (= per re-traced ray) and over its box misses, and the
+//    side test that screens each box miss.
 // Run: build/<dir>/tests/bench/bench_render --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
