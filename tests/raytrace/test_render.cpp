@@ -28,7 +28,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // Embree intersects in float: t carries a relative error of a few float ulps times the
-// conditioning of the ray/plane angle; 1e-4 relative is the spec's bound (issue 2).
+// conditioning of the ray/plane angle; 1e-4 relative is the spec's bound (docs/design.md §8).
 constexpr double kDepthRelTol = 1e-4;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 

@@ -1,0 +1,75 @@
+#pragma once
+/// Exact double-precision ray casting of a Heightfield's traced surface: the terrain's
+/// fallback when Embree reports a miss, and the independent reference tracer of the tests.
+#include <glm/glm.hpp>
+#include <vector>
+
+namespace warpcheck {
+
+class Heightfield;
+
+/// A hit of HeightfieldTracer::intersect.
+struct TerrainHit {
+  double t = INFINITY;     ///< hit point = origin + t * direction; +inf for no hit
+  glm::dvec3 normal{0.0};  ///< geometric normal of the hit triangle (unnormalised, z >= 0)
+  bool hit() const { return t != INFINITY; }
+};
+
+/// Traces the same triangles Embree traces for the terrain: vertex (ix, iy) at
+/// (float(ix * cell), float(iy * cell), height), each cell split along its south-east to
+/// north-west diagonal into (v0 v1 v3) and (v2 v3 v1) (Heightfield::heightAt). Cells are
+/// walked in ray order by a 2-D DDA (Amanatides & Woo 1987) under coarser DDAs over blocks
+/// and superblocks of cells that skip the ones the ray passes above or below; each cell's two
+/// triangles get Woop, Benthin & Wald's watertight test (JCGT 2(1), 2013) with sign-exact edge
+/// functions, so a ray through an edge, a vertex or a diagonal hits at least one of the triangles
+/// that share it. Thread-safe and deterministic; keeps a reference to the heightfield.
+class HeightfieldTracer {
+ public:
+  explicit HeightfieldTracer(const Heightfield& heightfield);
+
+  /// The first hit of origin + t * direction with t in (tNear, tFar], or no hit.
+  TerrainHit intersect(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                       double tFar) const;
+
+  /// True if the ray's part with t in (tNear, tFar] enters the terrain's bounding box (its 2-D
+  /// footprint crosses the extent between the lowest and highest vertex): only such rays can
+  /// hit, and only they are re-traced when Embree reports a miss.
+  bool mayHit(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+              double tFar) const;
+
+  /// True if that part of the ray starts and ends on different sides of the surface, or
+  /// within rounding of it: it crosses the surface an odd number of times, so it must hit,
+  /// and an Embree miss of it is a leak. (A ray ending on the side it started crosses an even
+  /// number of times — none for every ray that truly misses.)
+  bool mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                     double tFar) const;
+
+  /// Height of the traced surface at (x, y) on the float vertex grid; clamps to the border.
+  double surfaceHeight(double x, double y) const;
+
+ private:
+  struct Interval {
+    double begin, end;
+  };
+  /// True if the ray starts inside the box at t = 0 and leaves it through its top face.
+  bool risesOutThroughTop(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                          double tFar) const;
+  Interval clipToBounds(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
+                        double tFar) const;
+
+  void buildSuperblocks();
+
+  const Heightfield& heightfield_;
+  std::vector<double> xLines_, yLines_;            ///< vertex coordinates, as Embree has them
+  std::vector<double> xBlockLines_, yBlockLines_;  ///< block borders (every kBlockCells)
+  std::vector<float> blockMin_, blockMax_;         ///< height range of each block's vertices
+  int blocksX_ = 0, blocksY_ = 0;
+  std::vector<double> xSuperLines_, ySuperLines_;  ///< superblock borders (every kSuperBlocks)
+  std::vector<float> superMin_, superMax_;         ///< height range of each superblock
+  int supersX_ = 0, supersY_ = 0;
+  float minHeight_ = 0, maxHeight_ = 0;
+
+  friend struct HeightfieldRay;
+};
+
+}  // namespace warpcheck
