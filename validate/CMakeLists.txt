@@ -3,10 +3,10 @@
 warpcheck_library(validate HEADER_DIR validate
   HEADERS
     experiment.h experiment_runner.h gain.h metrics.h refresh_predictor.h run_metadata.h
-    sequence.h
+    sequence.h validation.h warp.h
   SOURCES
     experiment.cpp experiment_runner.cpp gain.cpp metrics.cpp refresh_predictor.cpp
-    run_metadata.cpp sequence.cpp
+    run_metadata.cpp sequence.cpp validation.cpp warp.cpp
   PUBLIC warpcheck::flow)
 target_compile_definitions(warpcheck_validate PRIVATE
   WARPCHECK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
