@@ -1,0 +1,182 @@
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <unistd.h>
+#include <warpcheck/flow/dataset.h>
+#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/validation_writer.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "number_text.h"
+
+namespace warpcheck {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using report::roundTripText;
+
+/// The motion columns, named as in frames.csv (docs/design.md §5).
+constexpr const char* kMotionColumns[] = {"p_tx", "p_ty", "p_tz", "p_rx", "p_ry", "p_rz"};
+
+nlohmann::ordered_json jnum(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json();
+}
+
+/// (gate stat name, value) of an ok pair, in validationCsvHeader() order after the motion.
+std::vector<std::pair<std::string, double>> pairStats(const PairValidation& pair) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const std::string& name : gateStatNames()) out.emplace_back(name, pairStat(pair, name));
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> validationCsvHeader() {
+  std::vector<std::string> h = {"base", "target", "offset", "status"};
+  for (const char* c : kMotionColumns) h.emplace_back(c);
+  for (const std::string& name : gateStatNames()) h.push_back("candidate_" + name);
+  return h;
+}
+
+std::string validationCsv(const ValidationResult& result) {
+  std::string text = fmt::format("{}\n", fmt::join(validationCsvHeader(), ","));
+  const size_t statCount = gateStatNames().size();
+  for (const PairValidation& pair : result.pairs) {
+    text += fmt::format("{},{},{},{}", pair.base, pair.target, pair.target - pair.base,
+                        warpStatusName(pair.status));
+    for (int i = 0; i < 6; ++i) text += "," + roundTripText(pair.p[i]);
+    if (pair.status == WarpStatus::kOk) {
+      for (const auto& [name, value] : pairStats(pair)) text += "," + roundTripText(value);
+    } else {
+      text += std::string(statCount, ',');
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+std::string validationJson(const ValidationResult& result, const std::vector<Gate>& gates,
+                           const GateVerdict& verdict) {
+  nlohmann::ordered_json j;
+  j["format"] = kValidationFormat;
+  j["version"] = kValidationVersion;
+  j["warpcheck_version"] = WARPCHECK_VERSION;
+  j["conventions"] = conventionsText();
+  j["dataset"] = result.dataset;
+  j["candidate"] = {{"name", result.candidateName}, {"description", result.candidateDescription}};
+
+  // Summary over the ok pairs: per statistic the mean and the extremes of its finite values,
+  // and how many ok pairs had none (NaN: an empty set or no estimate at all).
+  nlohmann::ordered_json summary;
+  summary["pairs"] = result.pairs.size();
+  summary["ok"] = result.ok;
+  summary["missing"] = result.missing;
+  summary["failed"] = result.failed;
+  nlohmann::ordered_json stats;
+  for (const std::string& name : gateStatNames()) {
+    double sum = 0, lo = INFINITY, hi = -INFINITY;
+    int finite = 0, nan = 0;
+    for (const PairValidation& pair : result.pairs) {
+      if (pair.status != WarpStatus::kOk) continue;
+      const double v = pairStat(pair, name);
+      if (!std::isfinite(v)) {
+        ++nan;
+        continue;
+      }
+      ++finite;
+      sum += v;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    stats[name] = {{"mean", jnum(finite ? sum / finite : NAN)},
+                   {"min", jnum(finite ? lo : NAN)},
+                   {"max", jnum(finite ? hi : NAN)},
+                   {"non_finite_pairs", nan}};
+  }
+  summary["stats"] = std::move(stats);
+  j["summary"] = std::move(summary);
+
+  nlohmann::ordered_json gateList = nlohmann::ordered_json::array();
+  for (const Gate& g : gates) {
+    gateList.push_back(
+        {{"stat", g.stat}, {"kind", g.above ? "fail_above" : "fail_below"}, {"bound", g.bound}});
+  }
+  j["gates"] = {{"bounds", std::move(gateList)},
+                {"crossed", verdict.crossed},
+                {"crossings", verdict.crossings},
+                {"summary", verdict.summary}};
+
+  nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+  for (const PairValidation& pair : result.pairs) {
+    nlohmann::ordered_json r;
+    r["base"] = pair.base;
+    r["target"] = pair.target;
+    r["offset"] = pair.target - pair.base;
+    r["status"] = warpStatusName(pair.status);
+    r["p"] = nlohmann::ordered_json::array();
+    for (int i = 0; i < 6; ++i) r["p"].push_back(pair.p[i]);
+    r["file"] = pair.file;
+    r["message"] = pair.message;
+    if (pair.status == WarpStatus::kOk) {
+      nlohmann::ordered_json s;
+      for (const auto& [name, value] : pairStats(pair)) s[name] = jnum(value);
+      r["candidate"] = std::move(s);
+      r["count_all"] = pair.metrics.all.count;
+      r["count_noc"] = pair.metrics.noc.count;
+      r["no_estimate_all"] = pair.metrics.all.missing;
+      r["no_estimate_noc"] = pair.metrics.noc.missing;
+    }
+    pairs.push_back(std::move(r));
+  }
+  j["pairs"] = std::move(pairs);
+  return j.dump(1) + "\n";
+}
+
+void checkValidationOut(const std::string& outDir) { checkDatasetDirectory(outDir); }
+
+void writeValidation(const std::string& outDir, const ValidationResult& result,
+                     const std::vector<Gate>& gates, const GateVerdict& verdict) {
+  const std::string csv = validationCsv(result);
+  const std::string json = validationJson(result, gates, verdict);
+  fs::path out = fs::absolute(outDir).lexically_normal();
+  if (out.filename().empty()) out = out.parent_path();
+  const fs::path parent = out.parent_path();
+  const std::string tag = fmt::format("{}-{}", out.filename().string(), ::getpid());
+  const fs::path staging = parent / ("." + tag + ".staging");
+  const fs::path old = parent / ("." + tag + ".old");
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) {
+    throw InputError(outDir, "--out",
+                     fmt::format("cannot create {} ({})", parent.string(), ec.message()));
+  }
+  fs::remove_all(staging, ec);
+  fs::create_directory(staging, ec);
+  if (ec) {
+    throw InputError(outDir, "--out",
+                     fmt::format("cannot create {} ({})", staging.string(), ec.message()));
+  }
+  try {
+    writeFileAtomically((staging / "pairs.csv").string(), csv);
+    writeFileAtomically((staging / "results.json").string(), json);
+    // Replace an earlier OUT as a whole: move it aside, move the staging directory in, drop it.
+    if (fs::exists(out)) fs::rename(out, old);
+    fs::rename(staging, out);
+  } catch (const fs::filesystem_error& e) {
+    fs::remove_all(staging, ec);
+    if (!fs::exists(out) && fs::exists(old)) fs::rename(old, out, ec);
+    throw RuntimeFailure(fmt::format("{}: cannot write the validation ({})", outDir, e.what()));
+  } catch (...) {
+    fs::remove_all(staging, ec);
+    throw;
+  }
+  fs::remove_all(old, ec);
+}
+
+}  // namespace warpcheck

@@ -1,0 +1,40 @@
+#pragma once
+/// Output of `warpcheck validate` (docs/design.md §5 "Validation", docs/validate-your-warp.md):
+/// `OUT/pairs.csv` (one row per pair) and `OUT/results.json` (the same per pair, a summary, the
+/// candidate and the gates). OUT appears complete or not at all: the files are written into a
+/// hidden staging directory beside OUT, which then replaces OUT by rename.
+#include <warpcheck/validate/validation.h>
+
+#include <string>
+#include <vector>
+
+namespace warpcheck {
+
+/// Format name and version of the validation results.json.
+inline constexpr const char* kValidationFormat = "warpcheck-validation";
+inline constexpr int kValidationVersion = 1;
+
+/// The pairs.csv columns, in order: base, target, offset, status, p_tx … p_rz, then
+/// candidate_<set>_<stat> for set in kSetNames and stat in kStatNames, then
+/// candidate_<set>_density for each set.
+std::vector<std::string> validationCsvHeader();
+
+/// pairs.csv text (numbers round-trip; non-ok pairs have empty statistic cells; a statistic
+/// that cannot be computed is "nan").
+std::string validationCsv(const ValidationResult& result);
+
+/// results.json text (non-finite numbers are null). No time stamps: the same inputs give the
+/// same bytes for any thread count.
+std::string validationJson(const ValidationResult& result, const std::vector<Gate>& gates,
+                           const GateVerdict& verdict);
+
+/// Checks before any work that `outDir` can be written (a writable directory, or missing with a
+/// writable nearest ancestor); InputError naming "--out" otherwise.
+void checkValidationOut(const std::string& outDir);
+
+/// Writes pairs.csv and results.json into `outDir` (created with its parents), replacing an
+/// earlier OUT as a whole. On failure nothing partial is left under OUT.
+void writeValidation(const std::string& outDir, const ValidationResult& result,
+                     const std::vector<Gate>& gates, const GateVerdict& verdict);
+
+}  // namespace warpcheck
