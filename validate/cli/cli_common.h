@@ -24,6 +24,12 @@ void checkOutput(const std::string& path, std::string_view extension, const char
 void requireDistinctOutputs(const std::string& a, const char* flagA, const std::string& b,
                             const char* flagB);
 
+/// Thrown by a subcommand that has done its work but ends with a non-error exit code (1: a
+/// validation fell short of a gate, docs/design.md §6); main.cpp returns the code.
+struct ExitWithStatus {
+  int code = 0;
+};
+
 /// Prints one line per written output on stdout ("wrote <path>"), so scripts can collect them.
 void reportOutput(const std::string& path);
 

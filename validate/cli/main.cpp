@@ -1,5 +1,6 @@
 // The `warpcheck` executable (docs/design.md §6): parses arguments, calls the libraries, and maps
-// errors to exit codes: 0 ok, 2 bad input or usage, 3 runtime failure. Each subcommand lives in
+// errors to exit codes: 0 ok, 2 bad input or usage, 3 runtime failure (1, a validation short of a
+// gate, comes as cli::ExitWithStatus). Each subcommand lives in
 // validate/cli/cli_<name>.{h,cpp} (see cli_common.h); adding one is one line below.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
@@ -10,10 +11,12 @@
 #include <exception>
 #include <optional>
 
+#include "cli_common.h"
 #include "cli_dataset.h"
 #include "cli_render.h"
 #include "cli_report.h"
 #include "cli_run.h"
+#include "cli_validate.h"
 
 namespace {
 
@@ -56,9 +59,12 @@ int main(int argc, char** argv) {
   warpcheck::addRunCommand(app);
   warpcheck::addPaperCommand(app);
   warpcheck::addReportCommand(app);
+  warpcheck::addValidateCommand(app);
 
   try {
     app.parse(argc, argv);
+  } catch (const warpcheck::cli::ExitWithStatus& e) {
+    return e.code;
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --help-all, --version
     printError(fmt::format("{} (run with --help for usage)", e.what()));

@@ -1,0 +1,131 @@
+#include "cli_validate.h"
+
+#include <fmt/format.h>
+#include <warpcheck/flow/dataset.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/report/validation_writer.h>
+#include <warpcheck/validate/validation.h>
+#include <warpcheck/validate/warp.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "progress.h"
+
+namespace warpcheck {
+
+namespace {
+
+/// Exit code of a validation that falls short (docs/design.md §6).
+constexpr int kExitValidationFailed = 1;
+
+struct ValidateArgs {
+  std::string dataset, candidate, exrModel, model, out;
+  std::vector<std::string> failAbove, failBelow;
+  bool requireAll = false, noReport = false;
+};
+
+void runValidate(const ValidateArgs& args) {
+  // Everything cheap is checked before any pair is read (docs/design.md §8): gates, the choice
+  // of warp, the dataset index, the output location.
+  std::vector<Gate> gates;
+  for (const std::string& g : args.failAbove) gates.push_back(parseGate(g, true, "--fail-above"));
+  for (const std::string& g : args.failBelow) gates.push_back(parseGate(g, false, "--fail-below"));
+  if (args.candidate.empty() == args.model.empty()) {
+    throw InputError("", "--candidate/--model",
+                     "give exactly one of --candidate CDIR, --model NAME");
+  }
+  if (!args.exrModel.empty() && args.candidate.empty()) {
+    throw InputError("", "--exr-model", "applies to --candidate only");
+  }
+  std::unique_ptr<Warp> warp = args.candidate.empty()
+                                   ? makeModelWarp(args.model)
+                                   : makeCandidateDirWarp(args.candidate, args.exrModel);
+  const DatasetIndex dataset = readDatasetIndex(args.dataset);
+  const std::string out =
+      args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
+  checkValidationOut(out);
+
+  ProgressLine progress(fmt::format("validate [{}]", warp->name()));
+  const ValidationResult result = validateDataset(dataset, *warp, [&progress](int done, int total) {
+    progress.setTotal(total);
+    progress.update(done);
+  });
+  progress.finish();
+  const GateVerdict verdict = checkGates(result, gates);
+  writeValidation(out, result, gates, verdict);
+  cli::reportOutput(out + "/pairs.csv");
+  cli::reportOutput(out + "/results.json");
+
+  double worstNoc = -1;
+  for (const PairValidation& p : result.pairs) {
+    if (p.status == WarpStatus::kOk) worstNoc = std::max(worstNoc, pairStat(p, "noc_mean_px"));
+  }
+  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed; largest noc mean EPE {} px\n",
+             warp->name(), result.pairs.size(), result.ok, result.missing, result.failed,
+             worstNoc < 0 ? std::string("n/a") : fmt::format("{}", worstNoc));
+  std::fflush(stdout);
+  if (verdict.crossed) {
+    fmt::print(stderr, "warpcheck: validation failed: {}\n", verdict.summary);
+    throw cli::ExitWithStatus(kExitValidationFailed);
+  }
+  if (args.requireAll && result.ok != int(result.pairs.size())) {
+    for (const PairValidation& p : result.pairs) {
+      if (p.status == WarpStatus::kOk) continue;
+      fmt::print(stderr,
+                 "warpcheck: validation failed: --require-all: {} missing, {} failed; first "
+                 "{:06d}-{:06d} {}: {}\n",
+                 result.missing, result.failed, p.base, p.target, warpStatusName(p.status),
+                 p.message);
+      break;
+    }
+    throw cli::ExitWithStatus(kExitValidationFailed);
+  }
+}
+
+}  // namespace
+
+void addValidateCommand(CLI::App& app) {
+  auto args = std::make_shared<ValidateArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "validate",
+      "Judge a warp on every pair of a dataset (written by `warpcheck dataset`) against the "
+      "exact ground truth; writes OUT/pairs.csv and OUT/results.json. Exit 1 when a "
+      "--fail-above/--fail-below bound is crossed (or, with --require-all, a pair is missing "
+      "or failed)");
+  cmd->add_option("dataset", args->dataset, "Dataset directory (holds dataset.json)")->required();
+  cmd->add_option("--candidate", args->candidate,
+                  "Directory of flow files CDIR/BBBBBB-KKKKKK.<exr|flo|png|npy|pfm> (target − "
+                  "source in px at the base pixel; NaN, .flo unknown and KITTI invalid = no "
+                  "estimate)");
+  cmd->add_option("--exr-model", args->exrModel,
+                  "With --candidate: read .exr channels flow.<NAME>.u/.v instead of flow.u/.v");
+  cmd->add_option(
+      "--model", args->model,
+      "Judge one of warpcheck's models instead: di, di-incremental, lf, lf-incremental");
+  cmd->add_option("--out", args->out,
+                  "Output directory (default DATASET/validation/<candidate name>; the "
+                  "candidate directory's name, or model-<NAME>)");
+  cmd->add_option("--fail-above", args->failAbove,
+                  "STAT=VALUE: exit 1 if STAT > VALUE on any judged pair (STAT e.g. noc_mean_px, "
+                  "all_p95_px; <all|noc>_<mean_px|rms_px|max_px|p50_px|p95_px|p99_px|over05_frac|"
+                  "over1_frac|over3_frac|fl_frac|aae_deg|density>; NaN always crosses)")
+      ->expected(1)
+      ->take_all();
+  cmd->add_option("--fail-below", args->failBelow,
+                  "STAT=VALUE: exit 1 if STAT < VALUE on any judged pair (e.g. noc_density=0.99)")
+      ->expected(1)
+      ->take_all();
+  cmd->add_flag(
+      "--require-all", args->requireAll,
+      "Exit 1 if any pair is missing or failed (otherwise they are reported and counted)");
+  cmd->add_flag("--no-report", args->noReport,
+                "Write only pairs.csv and results.json (no HTML report)");
+  cmd->callback([args] { runValidate(*args); });
+}
+
+}  // namespace warpcheck
