@@ -8,9 +8,9 @@
 #include <warpcheck/validate/validation.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <exception>
+#include <mutex>
 #include <optional>
 
 namespace warpcheck {
@@ -33,26 +33,28 @@ void requireSize(const std::string& file, int width, int height, const Intrinsic
 
 /// Judges one pair. Everything it reads is per pair, so pairs are independent (and the result
 /// of each is a pure function of its files: bit-identical for any thread count).
-PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pairIndex) {
+/// The base frame of a group of pairs, read once for all of them.
+Frame readBaseFrame(const DatasetIndex& dataset, int base) {
+  const std::string frameFile = dataset.pathOf(dataset.frames[size_t(base)].image);
+  Frame frame = readFrameExr(frameFile);
+  requireSize(frameFile, frame.width, frame.height, dataset.intrinsics, "the base frame");
+  return frame;
+}
+
+PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pairIndex,
+                         const Frame& base) {
   const DatasetPair& pair = dataset.pairs[size_t(pairIndex)];
   PairValidation out;
   out.base = pair.base;
   out.target = pair.target;
   out.p = pair.p;
 
-  const std::string frameFile = dataset.pathOf(dataset.frames[size_t(pair.base)].image);
-  const Frame base = readFrameExr(frameFile);
-  requireSize(frameFile, base.width, base.height, dataset.intrinsics, "the base frame");
   const std::string truthFile = dataset.pathOf(pair.flow);
-  const FlowExrContent truth = readFlowExr(truthFile);
-  requireSize(truthFile, truth.gt.width, truth.gt.height, dataset.intrinsics, "the ground truth");
-  if (truth.gt.mask.empty())
+  // Only flow.u/.v and mask: the model channels beside them are not needed here.
+  const FlowField truth = readFlowFile(truthFile);
+  requireSize(truthFile, truth.width, truth.height, dataset.intrinsics, "the ground truth");
+  if (truth.mask.empty())
     throw InputError(truthFile, "mask", "missing: the ground truth needs it");
-  if (truth.base != pair.base || truth.target != pair.target) {
-    throw InputError(truthFile, "baseFrame/targetFrame",
-                     fmt::format("{} → {} but dataset.json names it for pair {} → {}", truth.base,
-                                 truth.target, pair.base, pair.target));
-  }
 
   WarpInput input;
   input.pairIndex = pairIndex;
@@ -70,12 +72,12 @@ PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pair
   out.message = result.message;
   if (result.status != WarpStatus::kOk) return out;
   const FlowField& flow = result.flow;
-  if (flow.width != truth.gt.width || flow.height != truth.gt.height) {
+  if (flow.width != truth.width || flow.height != truth.height) {
     throw InputError(result.file.empty() ? warp.name() : result.file, "size",
                      fmt::format("{}x{} does not match the dataset's {}x{}", flow.width,
-                                 flow.height, truth.gt.width, truth.gt.height));
+                                 flow.height, truth.width, truth.height));
   }
-  out.metrics = compareFlows(truth.gt, flow, base.depth);
+  out.metrics = compareFlows(truth, flow, base.depth);
   out.densityAll = density(out.metrics.all);
   out.densityNoc = density(out.metrics.noc);
   return out;
@@ -93,18 +95,41 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
   const int n = int(dataset.pairs.size());
   std::vector<std::optional<PairValidation>> slots(static_cast<size_t>(n));
   std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
-  std::atomic<int> done{0};
+  // Pairs grouped by base frame (in order of first appearance), so that each base frame is
+  // read once; the groups and their pairs run in parallel (nested TBB loops). Each slot is
+  // written by one task only.
+  std::vector<std::pair<int, std::vector<int>>> groups;
+  for (int i = 0; i < n; ++i) {
+    const int base = dataset.pairs[size_t(i)].base;
+    auto it =
+        std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == base; });
+    if (it == groups.end()) it = groups.insert(groups.end(), {base, {}});
+    it->second.push_back(i);
+  }
+  std::mutex progressMutex;
+  int done = 0;
   const Warp& constWarp = warp;
-  // One pair per task: a pair is a few megabytes of reads and a dense pass, far above TBB's
-  // per-task cost. Each slot is written by one task only.
-  tbb::parallel_for(0, n, [&](int i) {
+  tbb::parallel_for(size_t(0), groups.size(), [&](size_t g) {
+    const std::vector<int>& members = groups[g].second;
+    Frame base;
     try {
-      slots[size_t(i)] = judgePair(dataset, constWarp, i);
+      base = readBaseFrame(dataset, groups[g].first);
     } catch (...) {
-      errors[size_t(i)] = std::current_exception();
+      errors[size_t(members.front())] = std::current_exception();
+      return;
     }
-    const int d = ++done;
-    if (onPair) onPair(d, n);
+    tbb::parallel_for(size_t(0), members.size(), [&](size_t m) {
+      const int i = members[m];
+      try {
+        slots[size_t(i)] = judgePair(dataset, constWarp, i, base);
+      } catch (...) {
+        errors[size_t(i)] = std::current_exception();
+      }
+      if (onPair) {
+        const std::lock_guard<std::mutex> lock(progressMutex);
+        onPair(++done, n);
+      }
+    });
   });
   // The first error in dataset order, not in completion order: the same message for any
   // scheduling (docs/design.md §8).

@@ -38,7 +38,8 @@ struct ValidationResult {
 /// depend on the thread count. Calls `warp.prepare(dataset)` first. Throws InputError for a
 /// broken dataset file or a candidate whose size differs from the dataset's (naming the file and
 /// both sizes) — the first such pair in dataset order, whatever the scheduling.
-/// `onPair` (may be empty) is called with (pairs done, total) for progress lines.
+/// `onPair` (may be empty) is called with (pairs done, total) for progress lines, one call at a
+/// time.
 ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
                                  const std::function<void(int, int)>& onPair = {});
 
