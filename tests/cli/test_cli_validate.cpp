@@ -402,6 +402,23 @@ TEST_F(CliValidateTest, MissingTruncatedAndNanCandidatesAreReportedPerPair) {
   EXPECT_NE(gate.err.find("000003-000005: noc_mean_px = nan"), std::string::npos) << gate.err;
 }
 
+TEST_F(CliValidateTest, ABrokenDatasetIsExitTwoNamingTheFileAndLeavesNoOutput) {
+  const fs::path copy = dir_ / "ds";
+  fs::copy(datasetDir(), copy, fs::copy_options::recursive);
+  const std::string lost = (copy / "flow" / "000003-000004.exr").string();
+  fs::remove(lost);
+  const RunResult r =
+      run("validate '" + copy.string() + "' --model di --no-report --out '" + path("out") + "'");
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_NE(r.err.find("warpcheck: error: " + lost), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("out")));
+  const RunResult ok =
+      run("validate '" + datasetDir() + "' --model lf --no-report --out '" + path("lf") + "'");
+  EXPECT_EQ(ok.exitCode, 0) << ok.err;
+  EXPECT_NE(ok.out.find("model-lf: 5 pairs: 5 ok, 0 missing, 0 failed"), std::string::npos)
+      << ok.out;
+}
+
 TEST_F(CliValidateTest, UsageErrorsAreExitTwo) {
   EXPECT_EQ(run("validate '" + datasetDir() + "'").exitCode, 2);  // no warp
   EXPECT_EQ(run("validate '" + datasetDir() + "' --model di --candidate x").exitCode, 2);
