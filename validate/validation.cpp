@@ -53,8 +53,7 @@ PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pair
   // Only flow.u/.v and mask: the model channels beside them are not needed here.
   const FlowField truth = readFlowFile(truthFile);
   requireSize(truthFile, truth.width, truth.height, dataset.intrinsics, "the ground truth");
-  if (truth.mask.empty())
-    throw InputError(truthFile, "mask", "missing: the ground truth needs it");
+  if (truth.mask.empty()) throw InputError(truthFile, "mask", "missing: the ground truth needs it");
 
   WarpInput input;
   input.pairIndex = pairIndex;
@@ -197,6 +196,7 @@ Gate parseGate(const std::string& text, bool above, const char* flag) {
 
 GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& gates) {
   GateVerdict verdict;
+  int crossedGates = 0;
   for (const Gate& gate : gates) {
     int crossings = 0;
     const PairValidation* worst = nullptr;
@@ -225,6 +225,11 @@ GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& 
                       worst->base, worst->target, gate.stat, worstValue);
     }
     verdict.crossed = true;
+    ++crossedGates;
+  }
+  if (crossedGates > 1) {
+    verdict.summary += fmt::format(" (and {} more crossed bound{}, see results.json)",
+                                   crossedGates - 1, crossedGates > 2 ? "s" : "");
   }
   return verdict;
 }

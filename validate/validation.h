@@ -66,8 +66,10 @@ Gate parseGate(const std::string& text, bool above, const char* flag);
 /// The outcome of the gates over the ok pairs of a result.
 struct GateVerdict {
   bool crossed = false;
-  int crossings = 0;    ///< (pair, gate) crossings
-  std::string summary;  ///< one line naming the first crossed gate's worst pair and value
+  int crossings = 0;  ///< (pair, gate) crossings
+  /// One line naming the first crossed gate's worst pair and value, and how many other gates
+  /// were crossed.
+  std::string summary;
 };
 GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& gates);
 

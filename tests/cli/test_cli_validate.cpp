@@ -18,6 +18,7 @@
 #include <warpcheck/validate/validation.h>
 #include <warpcheck/validate/warp.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <filesystem>
@@ -322,6 +323,12 @@ TEST_F(CliValidateTest, GatesExitOneWhenCrossedAndZeroOtherwise) {
       validate(c + "--fail-above all_max_px=1 --fail-above noc_p99_px=0.1", path("d"));
   EXPECT_EQ(two.exitCode, 1) << two.err;
   EXPECT_NE(two.err.find("noc_p99_px"), std::string::npos) << two.err;
+  const RunResult both =
+      validate(c + "--fail-above all_max_px=0.1 --fail-above noc_p99_px=0.1", path("e"));
+  EXPECT_EQ(both.exitCode, 1) << both.err;
+  EXPECT_NE(both.err.find(": all_max_px = "), std::string::npos) << both.err;
+  EXPECT_NE(both.err.find("and 1 more crossed bound,"), std::string::npos) << both.err;
+  EXPECT_EQ(std::count(both.err.begin(), both.err.end(), '\n'), 1);  // one line
 
   for (const char* bad : {"--fail-above noc_mean=0.5", "--fail-below density=1",
                           "--fail-above noc_mean_px=abc", "--fail-above noc_mean_px"}) {

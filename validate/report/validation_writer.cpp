@@ -40,7 +40,7 @@ std::vector<std::pair<std::string, double>> pairStats(const PairValidation& pair
 std::vector<std::string> validationCsvHeader() {
   std::vector<std::string> h = {"base", "target", "offset", "status"};
   for (const char* c : kMotionColumns) h.emplace_back(c);
-  for (const std::string& name : gateStatNames()) h.push_back("candidate_" + name);
+  for (const std::string& name : gateStatNames()) h.push_back(fmt::format("candidate_{}", name));
   return h;
 }
 
@@ -50,9 +50,10 @@ std::string validationCsv(const ValidationResult& result) {
   for (const PairValidation& pair : result.pairs) {
     text += fmt::format("{},{},{},{}", pair.base, pair.target, pair.target - pair.base,
                         warpStatusName(pair.status));
-    for (int i = 0; i < 6; ++i) text += "," + roundTripText(pair.p[i]);
+    for (int i = 0; i < 6; ++i) text += fmt::format(",{}", roundTripText(pair.p[i]));
     if (pair.status == WarpStatus::kOk) {
-      for (const auto& [name, value] : pairStats(pair)) text += "," + roundTripText(value);
+      for (const auto& [name, value] : pairStats(pair))
+        text += fmt::format(",{}", roundTripText(value));
     } else {
       text += std::string(statCount, ',');
     }
@@ -148,8 +149,8 @@ void writeValidation(const std::string& outDir, const ValidationResult& result,
   if (out.filename().empty()) out = out.parent_path();
   const fs::path parent = out.parent_path();
   const std::string tag = fmt::format("{}-{}", out.filename().string(), ::getpid());
-  const fs::path staging = parent / ("." + tag + ".staging");
-  const fs::path old = parent / ("." + tag + ".old");
+  const fs::path staging = parent / fmt::format(".{}.staging", tag);
+  const fs::path old = parent / fmt::format(".{}.old", tag);
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) {
