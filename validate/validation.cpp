@@ -1,0 +1,237 @@
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <tbb/parallel_for.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/validation.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <mutex>
+#include <optional>
+
+namespace warpcheck {
+
+namespace {
+
+double density(const FlowStats& s) {
+  const size_t judged = s.count + s.missing;  // set pixels with a finite truth
+  return judged == 0 ? NAN : double(s.count) / double(judged);
+}
+
+void requireSize(const std::string& file, int width, int height, const Intrinsics& in,
+                 const char* what) {
+  if (width != in.width || height != in.height) {
+    throw InputError(file, "size",
+                     fmt::format("{} is {}x{} but the dataset's frames are {}x{}", what, width,
+                                 height, in.width, in.height));
+  }
+}
+
+/// Judges one pair. Everything it reads is per pair, so pairs are independent (and the result
+/// of each is a pure function of its files: bit-identical for any thread count).
+/// The base frame of a group of pairs, read once for all of them.
+Frame readBaseFrame(const DatasetIndex& dataset, int base) {
+  const std::string frameFile = dataset.pathOf(dataset.frames[size_t(base)].image);
+  Frame frame = readFrameExr(frameFile);
+  requireSize(frameFile, frame.width, frame.height, dataset.intrinsics, "the base frame");
+  return frame;
+}
+
+PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pairIndex,
+                         const Frame& base) {
+  const DatasetPair& pair = dataset.pairs[size_t(pairIndex)];
+  PairValidation out;
+  out.base = pair.base;
+  out.target = pair.target;
+  out.p = pair.p;
+
+  const std::string truthFile = dataset.pathOf(pair.flow);
+  // Only flow.u/.v and mask: the model channels beside them are not needed here.
+  const FlowField truth = readFlowFile(truthFile);
+  requireSize(truthFile, truth.width, truth.height, dataset.intrinsics, "the ground truth");
+  if (truth.mask.empty()) throw InputError(truthFile, "mask", "missing: the ground truth needs it");
+
+  WarpInput input;
+  input.pairIndex = pairIndex;
+  input.base = pair.base;
+  input.target = pair.target;
+  input.baseRgb = base.rgb;
+  input.baseDepth = base.depth;
+  input.intrinsics = dataset.intrinsics;
+  input.worldFromBase = dataset.frames[size_t(pair.base)].worldFromCamera;
+  input.worldFromTarget = dataset.frames[size_t(pair.target)].worldFromCamera;
+  input.p = pair.p;
+  WarpOutput result = warp.warp(input);
+  out.status = result.status;
+  out.file = result.file;
+  out.message = result.message;
+  if (result.status != WarpStatus::kOk) return out;
+  const FlowField& flow = result.flow;
+  if (flow.width != truth.width || flow.height != truth.height) {
+    throw InputError(result.file.empty() ? warp.name() : result.file, "size",
+                     fmt::format("{}x{} does not match the dataset's {}x{}", flow.width,
+                                 flow.height, truth.width, truth.height));
+  }
+  out.metrics = compareFlows(truth, flow, base.depth);
+  out.densityAll = density(out.metrics.all);
+  out.densityNoc = density(out.metrics.noc);
+  return out;
+}
+
+}  // namespace
+
+ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
+                                 const std::function<void(int, int)>& onPair) {
+  warp.prepare(dataset);
+  ValidationResult result;
+  result.dataset = dataset.dir;
+  result.candidateName = warp.name();
+  result.candidateDescription = warp.description();
+  const int n = int(dataset.pairs.size());
+  std::vector<std::optional<PairValidation>> slots(static_cast<size_t>(n));
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
+  // Pairs grouped by base frame (in order of first appearance), so that each base frame is
+  // read once; the groups and their pairs run in parallel (nested TBB loops). Each slot is
+  // written by one task only.
+  std::vector<std::pair<int, std::vector<int>>> groups;
+  for (int i = 0; i < n; ++i) {
+    const int base = dataset.pairs[size_t(i)].base;
+    auto it =
+        std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == base; });
+    if (it == groups.end()) it = groups.insert(groups.end(), {base, {}});
+    it->second.push_back(i);
+  }
+  std::mutex progressMutex;
+  int done = 0;
+  const Warp& constWarp = warp;
+  tbb::parallel_for(size_t(0), groups.size(), [&](size_t g) {
+    const std::vector<int>& members = groups[g].second;
+    Frame base;
+    try {
+      base = readBaseFrame(dataset, groups[g].first);
+    } catch (...) {
+      errors[size_t(members.front())] = std::current_exception();
+      return;
+    }
+    tbb::parallel_for(size_t(0), members.size(), [&](size_t m) {
+      const int i = members[m];
+      try {
+        slots[size_t(i)] = judgePair(dataset, constWarp, i, base);
+      } catch (...) {
+        errors[size_t(i)] = std::current_exception();
+      }
+      if (onPair) {
+        const std::lock_guard<std::mutex> lock(progressMutex);
+        onPair(++done, n);
+      }
+    });
+  });
+  // The first error in dataset order, not in completion order: the same message for any
+  // scheduling (docs/design.md §8).
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  for (std::optional<PairValidation>& slot : slots) {
+    result.ok += slot->status == WarpStatus::kOk;
+    result.missing += slot->status == WarpStatus::kMissing;
+    result.failed += slot->status == WarpStatus::kFailed;
+    result.pairs.push_back(std::move(*slot));
+  }
+  return result;
+}
+
+std::vector<std::string> gateStatNames() {
+  std::vector<std::string> names;
+  for (std::string_view set : kSetNames) {
+    for (std::string_view stat : kStatNames) names.push_back(fmt::format("{}_{}", set, stat));
+  }
+  for (std::string_view set : kSetNames) names.push_back(fmt::format("{}_density", set));
+  return names;
+}
+
+double pairStat(const PairValidation& pair, const std::string& name) {
+  for (int s = 0; s < 2; ++s) {
+    const std::string set(kSetNames[s]);
+    if (name.rfind(set + "_", 0) != 0) continue;
+    const std::string stat = name.substr(set.size() + 1);
+    if (stat == "density") return s == 0 ? pair.densityAll : pair.densityNoc;
+    for (const auto& [statName, value] :
+         statColumns(s == 0 ? pair.metrics.all : pair.metrics.noc)) {
+      if (statName == stat) return value;
+    }
+  }
+  throw InputError("", name, "not a per-pair statistic");
+}
+
+Gate parseGate(const std::string& text, bool above, const char* flag) {
+  const size_t eq = text.find('=');
+  const std::vector<std::string> names = gateStatNames();
+  Gate gate;
+  gate.above = above;
+  gate.stat = text.substr(0, eq);
+  if (std::find(names.begin(), names.end(), gate.stat) == names.end()) {
+    throw InputError(
+        "", flag,
+        fmt::format("'{}': unknown statistic '{}' (expected STAT=VALUE, STAT one of {})", text,
+                    gate.stat, fmt::join(names, ", ")));
+  }
+  const std::string value = eq == std::string::npos ? "" : text.substr(eq + 1);
+  size_t used = 0;
+  try {
+    gate.bound = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (value.empty() || used != value.size() || !std::isfinite(gate.bound)) {
+    throw InputError(
+        "", flag,
+        fmt::format("'{}': '{}' is not a finite number (expected STAT=VALUE)", text, value));
+  }
+  return gate;
+}
+
+GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& gates) {
+  GateVerdict verdict;
+  int crossedGates = 0;
+  for (const Gate& gate : gates) {
+    int crossings = 0;
+    const PairValidation* worst = nullptr;
+    double worstValue = 0;
+    for (const PairValidation& pair : result.pairs) {
+      if (pair.status != WarpStatus::kOk) continue;
+      const double v = pairStat(pair, gate.stat);
+      const bool crossed = std::isnan(v) || (gate.above ? v > gate.bound : v < gate.bound);
+      if (!crossed) continue;
+      ++crossings;
+      // Worst = NaN first, then the largest (above) or smallest (below); ties keep dataset order.
+      const bool worse =
+          !worst || (!std::isnan(worstValue) &&
+                     (std::isnan(v) || (gate.above ? v > worstValue : v < worstValue)));
+      if (worse) {
+        worst = &pair;
+        worstValue = v;
+      }
+    }
+    if (crossings == 0) continue;
+    verdict.crossings += crossings;
+    if (!verdict.crossed) {
+      verdict.summary =
+          fmt::format("{} {} {} in {} of {} judged pairs; worst pair {:06d}-{:06d}: {} = {}",
+                      gate.stat, gate.above ? ">" : "<", gate.bound, crossings, result.ok,
+                      worst->base, worst->target, gate.stat, worstValue);
+    }
+    verdict.crossed = true;
+    ++crossedGates;
+  }
+  if (crossedGates > 1) {
+    verdict.summary += fmt::format(" (and {} more crossed bound{}, see results.json)",
+                                   crossedGates - 1, crossedGates > 2 ? "s" : "");
+  }
+  return verdict;
+}
+
+}  // namespace warpcheck
