@@ -12,6 +12,7 @@
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/camera.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/input_file.h>
 
 namespace warpcheck::flowio {
 
@@ -39,11 +40,8 @@ void checkWritable(const FlowField& flow, const std::string& path) {
 }
 
 uint64_t fileSizeOf(const std::string& path) {
+  checkInputFile(path, kNoFileSizeCap);  // the rule every reader shares
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw InputError(path, "",
-                     ec ? "cannot read file: " + ec.message()
-                        : std::string("not a regular file (missing or a directory)"));
   const uint64_t size = std::filesystem::file_size(path, ec);
   if (ec) throw InputError(path, "", "cannot read file size: " + ec.message());
   return size;

@@ -23,6 +23,7 @@
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/camera.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/input_file.h>
 
 namespace warpcheck {
 
@@ -239,6 +240,9 @@ ExrReader::ExrReader(const std::string& path, ExrReadRules rules)
     : impl_(std::make_unique<Impl>()) {
   installSizeLimits();
   impl_->path = path;
+  // Headers are checked before anything is allocated, so no size cap; but a FIFO or device
+  // must not reach OpenEXR (raytrace/input_file.h).
+  if (const auto problem = inputFileProblem(path, kNoFileSizeCap)) impl_->fail("", *problem);
   try {
     impl_->file = std::make_unique<Imf::InputFile>(path.c_str());
   } catch (const std::exception& e) {

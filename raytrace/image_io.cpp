@@ -10,6 +10,7 @@
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/camera.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/input_file.h>
 
 namespace warpcheck {
 
@@ -53,6 +54,7 @@ void writeImage16(const std::string& path, int width, int height, int channels,
 }
 
 ImageFloat readImageFloat(const std::string& path) {
+  checkInputFile(path, kMaxImageFileBytes);  // no FIFO or device reaches OpenImageIO
   auto in = OIIO::ImageInput::open(path);
   if (!in) throw InputError(path, "", fmt::format("cannot read image: {}", OIIO::geterror()));
   const OIIO::ImageSpec& spec = in->spec();
