@@ -3,26 +3,113 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/input_file.h>
 
 namespace warpcheck {
 
-nlohmann::json loadJsonFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open file");
-  std::stringstream text;
-  text << in.rdbuf();
+namespace {
+
+/// Rejects nesting deeper than kMaxJsonDepth with one linear scan of the brackets outside
+/// strings, before nlohmann (whose dump and comparison recurse per level) sees the text.
+void checkJsonDepth(std::string_view text, const std::string& file) {
+  int depth = 0;
+  bool inString = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (inString) {
+      if (c == '\\') {
+        ++i;  // the escaped character cannot end the string
+      } else if (c == '"') {
+        inString = false;
+      }
+    } else if (c == '"') {
+      inString = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth) {
+        throw InputError(file, fmt::format("byte {}", i + 1),
+                         fmt::format("arrays and objects nested deeper than {} levels (the cap "
+                                     "of every JSON input)",
+                                     kMaxJsonDepth));
+      }
+    } else if (c == ']' || c == '}') {
+      --depth;  // unbalanced text is left to the parser's syntax error
+    }
+  }
+}
+
+/// Parser callback state that rejects a key repeated within one object (nlohmann keeps the
+/// last one silently). One frame per open array or object, with its JSON path.
+class DuplicateKeyCheck {
+ public:
+  explicit DuplicateKeyCheck(const std::string& file) : file_(file) {}
+
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    switch (event) {
+      case Event::object_start:
+      case Event::array_start:
+        frames_.push_back(Frame{childPath(), event == Event::array_start, 0, {}, {}});
+        break;
+      case Event::object_end:
+      case Event::array_end:
+        frames_.pop_back();
+        break;
+      case Event::key: {
+        Frame& object = frames_.back();
+        object.key = parsed.get<std::string>();
+        if (!object.keys.insert(object.key).second) {
+          throw InputError(file_, object.path + "/" + object.key,
+                           fmt::format("duplicate key \"{}\" (a key may appear once per object)",
+                                       object.key));
+        }
+        break;
+      }
+      case Event::value:
+        childPath();
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    std::string path;
+    bool isArray = false;
+    size_t next = 0;  ///< arrays: index of the next element
+    std::string key;  ///< objects: the key being read
+    std::set<std::string, std::less<>> keys;
+  };
+
+  /// The path of the value that starts now; in an array it takes the next index.
+  std::string childPath() {
+    if (frames_.empty()) return "";
+    Frame& parent = frames_.back();
+    if (parent.isArray) return fmt::format("{}/{}", parent.path, parent.next++);
+    return parent.path + "/" + parent.key;
+  }
+
+  const std::string& file_;
+  std::vector<Frame> frames_;
+};
+
+}  // namespace
+
+nlohmann::json parseJsonText(std::string_view text, const std::string& file) {
+  checkJsonDepth(text, file);
   try {
-    return nlohmann::json::parse(text.str());
+    return nlohmann::json::parse(text, DuplicateKeyCheck(file));
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path, fmt::format("byte {}", e.byte), "invalid JSON");
+    throw InputError(file, fmt::format("byte {}", e.byte), "invalid JSON");
   } catch (const nlohmann::json::exception& e) {
     // e.g. out_of_range 406: a literal such as 1e400 overflows a double (never +inf).
-    throw InputError(path, "", fmt::format("invalid JSON: {}", e.what()));
+    throw InputError(file, "", fmt::format("invalid JSON: {}", e.what()));
   }
+}
+
+nlohmann::json loadJsonFile(const std::string& path) {
+  return parseJsonText(readInputFile(path, kMaxJsonFileBytes), path);
 }
 
 bool Range::contains(double v) const {
@@ -33,14 +120,57 @@ bool Range::contains(double v) const {
 
 std::string Range::describe() const {
   auto bound = [](double b) {
-    return std::abs(b) >= 1e300 ? std::string(b < 0 ? "-inf" : "inf") : fmt::format("{}", b);
+    return std::isinf(b) ? std::string(b < 0 ? "-inf" : "inf") : fmt::format("{}", b);
   };
   return fmt::format("{}{}, {}{}", loOpen ? '(' : '[', bound(lo), bound(hi), hiOpen ? ')' : ']');
 }
 
+namespace {
+
+constexpr size_t kShortDumpChars = 60;
+
+/// Appends `value` as JSON to `out` until `out` holds more than kShortDumpChars characters.
+void appendBounded(const nlohmann::json& value, std::string& out) {
+  if (out.size() > kShortDumpChars) return;
+  if (value.is_array()) {
+    out += '[';
+    bool first = true;
+    for (const auto& element : value) {
+      if (out.size() > kShortDumpChars) return;
+      if (!first) out += ',';
+      first = false;
+      appendBounded(element, out);
+    }
+    out += ']';
+  } else if (value.is_object()) {
+    out += '{';
+    bool first = true;
+    for (auto it = value.begin(); it != value.end(); ++it) {
+      if (out.size() > kShortDumpChars) return;
+      if (!first) out += ',';
+      first = false;
+      out += nlohmann::json(it.key()).dump();
+      out += ':';
+      appendBounded(it.value(), out);
+    }
+    out += '}';
+  } else if (value.is_string() && value.get_ref<const std::string&>().size() > kShortDumpChars) {
+    // A cut may split a UTF-8 sequence: replace it rather than throw.
+    out += nlohmann::json(value.get_ref<const std::string&>().substr(0, kShortDumpChars))
+               .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  } else {
+    out += value.dump();  // a scalar: no recursion
+  }
+}
+
+}  // namespace
+
 std::string shortDump(const nlohmann::json& value) {
-  std::string text = value.dump();
-  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  // Bounded by construction: at most kMaxJsonDepth levels (parseJsonText) and it stops
+  // after ~60 characters, however large the value.
+  std::string text;
+  appendBounded(value, text);
+  if (text.size() > kShortDumpChars) text = text.substr(0, kShortDumpChars - 3) + "...";
   return text;
 }
 

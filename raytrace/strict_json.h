@@ -3,6 +3,7 @@
 /// unknown keys, wrong types, NaN/inf and out-of-range values are InputErrors naming the file,
 /// the JSON path, the value and the rule (docs/design.md §8; pbrt-v4's ReportUnused).
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -12,18 +13,32 @@
 
 namespace warpcheck {
 
-/// Loads and parses a JSON file; a syntax error is reported with its byte offset.
+/// Deepest nesting of arrays and objects accepted in any JSON input. nlohmann's dump and
+/// comparison recurse once per level; the cap is checked before parsing, so no input can
+/// overflow the stack (docs/input-checks.md).
+inline constexpr int kMaxJsonDepth = 256;
+
+/// Parses JSON text strictly (docs/design.md §8): nesting deeper than kMaxJsonDepth and a key
+/// repeated within one object are InputErrors naming `file` and the byte or JSON path; a syntax
+/// error is reported with its byte offset.
+nlohmann::json parseJsonText(std::string_view text, const std::string& file);
+
+/// Loads and parses a JSON file: a regular file of at most kMaxJsonFileBytes
+/// (raytrace/input_file.h), then parseJsonText.
 nlohmann::json loadJsonFile(const std::string& path);
 
 /// Closed or open numeric interval used in range rules, printed in messages as e.g. "(0, 180)".
+/// The unbounded ends are ±infinity: every finite number is inside any(), and a finite cap
+/// is always explicit (and printed as the number it is).
 struct Range {
-  double lo = -1e300, hi = 1e300;
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  double lo = -kInf, hi = kInf;
   bool loOpen = false, hiOpen = false;
   static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
   static Range open(double lo, double hi) { return {lo, hi, true, true}; }
-  static Range positive() { return {0.0, 1e300, true, false}; }
-  static Range nonNegative() { return {0.0, 1e300, false, false}; }
-  static Range any() { return {}; }
+  static Range positive() { return {0.0, kInf, true, true}; }
+  static Range nonNegative() { return {0.0, kInf, false, true}; }
+  static Range any() { return {-kInf, kInf, true, true}; }
   bool contains(double v) const;
   std::string describe() const;
 };
@@ -79,7 +94,8 @@ class JsonObject {
 double checkedNumber(const nlohmann::json& value, const std::string& file, const std::string& path,
                      Range range);
 
-/// Short printable form of a JSON value for messages (truncated to ~60 characters).
+/// Short printable form of a JSON value for messages (at most ~60 characters); it stops
+/// writing once that many are out, so a large value costs no more than a small one.
 std::string shortDump(const nlohmann::json& value);
 
 }  // namespace warpcheck

@@ -3,6 +3,8 @@
 // file and the JSON path.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -144,7 +146,7 @@ TEST_F(StrictJsonFile, SyntaxErrorNamesTheByte) {
   EXPECT_EQ(e.file(), path);
   EXPECT_TRUE(contains(e.where(), "byte")) << e.where();
   EXPECT_EQ(expectInputError([&] { loadJsonFile(path + ".missing"); }).whatPart(),
-            "cannot open file");
+            "does not exist");
 }
 
 TEST(StrictJson, RangesOpenAndClosed) {
@@ -164,7 +166,7 @@ TEST(StrictJson, RangesOpenAndClosed) {
   EXPECT_THROW(o.number("neg", Range::nonNegative()), InputError);
   EXPECT_THROW(o.number("zero", Range::positive()), InputError);
   EXPECT_EQ(o.number("zero", Range::nonNegative()), 0.0);
-  EXPECT_EQ(Range::positive().describe(), "(0, inf]");
+  EXPECT_EQ(Range::positive().describe(), "(0, inf)");
   // Half-open ranges.
   const Range halfOpen{0.0, 1.0, false, true};
   EXPECT_TRUE(halfOpen.contains(0.0));
@@ -216,7 +218,7 @@ TEST(StrictJson, NumericArrays) {
   EXPECT_EQ(expectInputError([&] { o.numbers("mixed", 2); }).where(), "/mixed/1");
   const InputError e = expectInputError([&] { o.numbers("neg", 2, Range::positive()); });
   EXPECT_EQ(e.where(), "/neg/1");
-  EXPECT_TRUE(contains(e.whatPart(), "-2 is outside (0, inf]")) << e.whatPart();
+  EXPECT_TRUE(contains(e.whatPart(), "-2 is outside (0, inf)")) << e.whatPart();
 }
 
 TEST(StrictJson, MessageJoinsFileWhereWhat) {
@@ -229,6 +231,59 @@ TEST(StrictJson, ShortDumpTruncatesLongValues) {
   const json big = json(std::string(200, 'a'));
   EXPECT_LE(shortDump(big).size(), 60u);
   EXPECT_EQ(shortDump(json(5)), "5");
+}
+
+}  // namespace
+}  // namespace warpcheck
+
+namespace warpcheck {
+namespace {
+
+TEST(StrictJson, UnboundedRangesAcceptEveryFiniteNumberAndPrintExplicitCaps) {
+  // docs/input-checks.md: "1e+308 is outside [-inf, inf]" was a message that named no problem.
+  const json j = json::parse(R"({"big": 1e308, "small": -1e308})");
+  JsonObject o(j, kFile);
+  EXPECT_EQ(o.number("big"), 1e308);
+  EXPECT_EQ(o.number("small", Range::any()), -1e308);
+  EXPECT_EQ(o.number("big", Range::positive()), 1e308);
+  const InputError e = expectInputError([&] { o.number("big", Range{0.0, 1e4, true, false}); });
+  EXPECT_EQ(e.whatPart(), "1e+308 is outside (0, 10000]");
+}
+
+TEST(StrictJson, NestingDeeperThanTheCapIsRejectedBeforeParsing) {
+  const std::string ok = std::string(kMaxJsonDepth, '[') + std::string(kMaxJsonDepth, ']');
+  EXPECT_NO_THROW(parseJsonText(ok, kFile));
+  // 100 000 levels overflowed the stack in nlohmann's dump and parse (issue 11, item 1).
+  const std::string deep(100000, '[');
+  const InputError e = expectInputError([&] { parseJsonText(deep, kFile); });
+  EXPECT_EQ(e.file(), kFile);
+  EXPECT_EQ(e.where(), fmt::format("byte {}", kMaxJsonDepth + 1));
+  EXPECT_TRUE(contains(e.whatPart(), "deeper than 256 levels")) << e.whatPart();
+  // Brackets inside strings (escaped quotes included) do not count.
+  const std::string inString = "[\"\\\"" + std::string(1000, '[') + "\"]";
+  EXPECT_NO_THROW(parseJsonText(inString, kFile)) << inString;
+  const std::string objects = std::string(300, '{');
+  EXPECT_THROW(parseJsonText(objects, kFile), InputError);
+}
+
+TEST(StrictJson, DuplicateKeysAreRejectedNamingTheKeyAndItsPath) {
+  EXPECT_EQ(expectInputError([&] { parseJsonText(R"({"a": 1, "a": 2})", kFile); }).where(), "/a");
+  const InputError nested = expectInputError(
+      [&] { parseJsonText(R"({"s": [{"x": 1}, {"y": [0, {"k": 1, "k": 1}]}]})", kFile); });
+  EXPECT_EQ(nested.where(), "/s/1/y/1/k");
+  EXPECT_EQ(nested.whatPart(), "duplicate key \"k\" (a key may appear once per object)");
+  // The same key in sibling objects is fine.
+  EXPECT_NO_THROW(parseJsonText(R"([{"a": 1}, {"a": 2}, {"b": {"a": 3}}])", kFile));
+}
+
+TEST(StrictJson, ShortDumpIsBoundedForLargeValues) {
+  json big = json::array();
+  for (int i = 0; i < 1000000; ++i) big.push_back(i);
+  const std::string text = shortDump(big);
+  EXPECT_LE(text.size(), 60u);
+  EXPECT_EQ(text.substr(0, 6), "[0,1,2");
+  EXPECT_EQ(shortDump(json::parse(R"({"a": [1, 2]})")), R"({"a":[1,2]})");
+  EXPECT_LE(shortDump(json(std::string(1000, 'x'))).size(), 60u);
 }
 
 }  // namespace
