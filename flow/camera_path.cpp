@@ -96,6 +96,9 @@ glm::dmat4 parseStart(JsonObject& s, const TerrainHeightFn& terrainHeight) {
     }
     p.z = ground + agl;
   }
+  if (const auto problem = positionProblem(p)) {
+    s.fail(pos.size() == 3 ? "position_m" : "altitude_agl_m", *problem);
+  }
   const glm::dmat4 pose =
       poseFromHeadingPitchRoll(p, s.number("heading_deg", 0.0, Range::closed(-360, 360)),
                                s.number("pitch_deg", 0.0, Range::closed(-90, 90)),
@@ -120,6 +123,9 @@ std::vector<glm::dmat4> parsePoses(JsonObject& root, int frames) {
     const nlohmann::json holder = {{key, poses[k]}};
     JsonObject element(holder, root.file(), root.pathOf("poses"));
     out.push_back(parseRigidRows(element, key.c_str()));
+    if (const auto problem = positionProblem(glm::dvec3(out.back()[3]))) {
+      element.fail(key, *problem);
+    }
   }
   return out;
 }
@@ -210,6 +216,13 @@ CameraPath parseCameraPath(const nlohmann::json& value, const std::string& file,
                                      "substeps) = {} s per substep is too long for the ego "
                                      "velocity",
                                      k, 1.0 / (path.fps * path.substeps)));
+      }
+      // The velocity caps bound each step, not the whole flight: a long path can still leave
+      // the coordinates float ray tracing resolves (camera.h).
+      if (const auto problem = positionProblem(glm::dvec3(path.worldFromCamera[k][3]))) {
+        root.fail("ego_velocity", fmt::format("the camera leaves the bounds at frame {} (t = {:g} s): "
+                                              "{}",
+                                              k, path.timeOf(int(k)), *problem));
       }
     }
   }

@@ -25,6 +25,20 @@ glm::dmat3 rotationAboutAxis(int axis, double radians) {
 
 }  // namespace
 
+std::optional<std::string> positionProblem(const glm::dvec3& p) {
+  for (int axis = 0; axis < 3; ++axis) {
+    // !(<=) also catches NaN.
+    if (!(std::abs(p[axis]) <= kMaxCoordinateM)) {
+      return fmt::format("position [{}, {}, {}]: |{}| = {} is above the cap of {:g} m "
+                         "(kMaxCoordinateM: what float ray tracing resolves)",
+                         p.x, p.y, p.z, "xyz"[axis], std::abs(p[axis]), kMaxCoordinateM);
+    }
+  }
+  return std::nullopt;
+}
+
+double minFocalPx(int width) { return 0.5 * width / std::tan(0.5 * glm::radians(kMaxHfovDeg)); }
+
 bool imageSizeWithinCaps(long long width, long long height) {
   return width >= 1 && height >= 1 && width <= kMaxImageSide && height <= kMaxImageSide &&
          width * height <= kMaxImagePixels;
@@ -97,13 +111,21 @@ Intrinsics parseIntrinsics(JsonObject& o) {
   const bool hasFov = o.has("hfov_deg"), hasFocal = o.has("focal_px");
   if (hasFov == hasFocal) o.fail("hfov_deg", "give exactly one of \"hfov_deg\" or \"focal_px\"");
   Intrinsics in =
-      hasFov ? Intrinsics::fromHfov(width, height, o.number("hfov_deg", Range::open(0.0, 180.0)))
+      hasFov ? Intrinsics::fromHfov(width, height,
+                                    o.number("hfov_deg", Range{0.0, kMaxHfovDeg, true, false}))
              : Intrinsics::fromFocal(width, height, o.number("focal_px", Range::positive()));
-  // A field of view inside (0°, 180°) can still round to a zero half-angle (hfov_deg 1e-320):
+  // A field of view inside (0°, 179°] can still round to a zero half-angle (hfov_deg 1e-320):
   // tan gives 0 and the focal length would be infinite.
   if (!std::isfinite(in.fx) || !(in.fx > 0)) {
     o.fail(hasFov ? "hfov_deg" : "focal_px",
            fmt::format("gives a focal length of {} px; it must be finite and > 0", in.fx));
+  }
+  if (!hasFov && in.fx < minFocalPx(width)) {
+    o.fail("focal_px",
+           fmt::format("{} px over {} pixels is a horizontal field of view of {}°, outside (0°, "
+                       "{}°]: focal_px must be at least {} px",
+                       in.fx, width, 2 * glm::degrees(std::atan(0.5 * width / in.fx)), kMaxHfovDeg,
+                       minFocalPx(width)));
   }
   if (o.has("principal_point_px")) {
     const auto pp = o.numbers("principal_point_px", 2, Range::any());
@@ -149,8 +171,10 @@ Camera parseCamera(JsonObject& o) {
   cam.intrinsics = parseIntrinsics(o);
   if (o.has("world_from_camera")) {
     cam.worldFromCamera = parseRigidRows(o, "world_from_camera");
+    if (const auto problem = positionProblem(cam.position())) o.fail("world_from_camera", *problem);
   } else {
     const auto p = o.numbers("position_m", 3);
+    if (const auto problem = positionProblem({p[0], p[1], p[2]})) o.fail("position_m", *problem);
     cam.worldFromCamera = poseFromHeadingPitchRoll(
         {p[0], p[1], p[2]}, o.number("heading_deg", 0.0, Range::closed(-360, 360)),
         o.number("pitch_deg", 0.0, Range::closed(-90, 90)),

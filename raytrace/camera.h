@@ -2,6 +2,7 @@
 /// Pinhole camera with OpenCV axes (x right, y down, z forward) and a `worldFromCamera` pose
 /// (docs/design.md §2). Pixel (i, j) has its centre at u = i + 0.5, v = j + 0.5.
 #include <glm/glm.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -12,6 +13,21 @@ class JsonObject;
 /// Largest accepted image side and pixel count (docs/design.md §8).
 inline constexpr int kMaxImageSide = 16384;
 inline constexpr long long kMaxImagePixels = 1LL << 26;
+
+/// Largest |coordinate| in metres of a camera position or pose translation (camera files,
+/// camera paths, integrated ego-motion; docs/input-checks.md). Embree traces in float: at
+/// 1e7 m a float is 1 m coarse, and far beyond it ray origins overflow Embree's bounds.
+inline constexpr double kMaxCoordinateM = 1e7;
+/// Widest accepted horizontal field of view in degrees: the range is (0°, kMaxHfovDeg].
+inline constexpr double kMaxHfovDeg = 179.0;
+
+/// What is wrong with a camera position (a coordinate beyond kMaxCoordinateM, naming it and
+/// the cap), or nothing.
+std::optional<std::string> positionProblem(const glm::dvec3& positionM);
+
+/// The smallest focal length in pixels whose horizontal field of view over `width` pixels is
+/// within (0°, kMaxHfovDeg].
+double minFocalPx(int width);
 
 /// True if width and height are each in [1, kMaxImageSide] and width·height ≤ kMaxImagePixels.
 bool imageSizeWithinCaps(long long width, long long height);
@@ -54,11 +70,13 @@ glm::dmat4 poseFromHeadingPitchRoll(const glm::dvec3& positionM, double headingD
                                     double rollDeg);
 
 /// Parses the intrinsics keys of a camera JSON object: "width", "height", one of "hfov_deg" or
-/// "focal_px", optional "principal_point_px". Marks only those keys as used.
+/// "focal_px" (either giving a horizontal field of view in (0°, kMaxHfovDeg]), optional
+/// "principal_point_px". Marks only those keys as used.
 Intrinsics parseIntrinsics(JsonObject& object);
 
 /// Parses a whole camera object (intrinsics and pose: "world_from_camera" as 4x4 rows, or
-/// "position_m" with "heading_deg", "pitch_deg", "roll_deg") and rejects unknown keys.
+/// "position_m" with "heading_deg", "pitch_deg", "roll_deg") and rejects unknown keys and
+/// positions beyond kMaxCoordinateM.
 Camera parseCamera(JsonObject& object);
 
 /// Loads a camera JSON file (strictly validated).

@@ -8,7 +8,9 @@
 #include <cmath>
 #include <limits>
 
+#include <warpcheck/raytrace/camera.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/input_file.h>
 
 namespace warpcheck {
 
@@ -143,6 +145,10 @@ Heightfield loadHeightmap(const HeightmapTerrainDesc& d, const std::string& scen
   auto fail = [&](const std::string& what) {
     throw InputError(sceneFile, where, fmt::format("heightmap \"{}\": {}", d.file, what));
   };
+  // A FIFO or device (/dev/zero) would make OpenImageIO block or read forever.
+  if (const auto problem = inputFileProblem(d.resolvedPath, kMaxImageFileBytes)) {
+    fail(*problem);
+  }
   auto in = OIIO::ImageInput::open(d.resolvedPath);
   if (!in) fail(fmt::format("cannot read image ({})", OIIO::geterror()));
   const OIIO::ImageSpec spec = in->spec();
@@ -154,6 +160,11 @@ Heightfield loadHeightmap(const HeightmapTerrainDesc& d, const std::string& scen
         "{} x {} x {} pixels, {} channels: need 2..{} per side, at most {} pixels, "
         "one depth slice",
         spec.width, spec.height, spec.depth, spec.nchannels, kMaxTerrainSide, kMaxTerrainVertices));
+  }
+  const double extentM = d.cellM * (std::max(spec.width, spec.height) - 1);
+  if (!(extentM <= kMaxCoordinateM)) {
+    fail(fmt::format("{} cells of {} m span {} m, above the cap of {:g} m (kMaxCoordinateM)",
+                     std::max(spec.width, spec.height) - 1, d.cellM, extentM, kMaxCoordinateM));
   }
   // Integer formats are read as their raw integers (height = offset + scale x stored value).
   bool ok = false;

@@ -383,5 +383,41 @@ TEST(CameraPath, ShippedPathsOverDefaultScene) {
   }
 }
 
+TEST(CameraPath, FlightBeyondTheCoordinateCapIsRejectedNamingTheFrame) {
+  // 1000 m/s for 1e4 s per frame (fps 1e-4): frame 1 is 1e7 m away, frame 2 beyond the cap.
+  json j = basePath();
+  j["fps"] = 1e-4;
+  j["frames"] = 3;
+  j["start"]["position_m"] = {0, 0, 0};
+  j["start"]["heading_deg"] = 0;
+  j["ego_velocity"] = {{"tz_m_s", 999.9999}};
+  try {
+    parse(j);
+    FAIL() << "accepted a path beyond the coordinate cap";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), "/ego_velocity");
+    EXPECT_NE(e.whatPart().find("leaves the bounds at frame 2 (t = 20000 s)"), std::string::npos)
+        << e.what();
+  }
+  j["frames"] = 2;
+  EXPECT_EQ(parse(j).worldFromCamera.size(), 2u);
+}
+
+TEST(CameraPath, StartAndPosesBeyondTheCoordinateCapAreRejected) {
+  json start = basePath();
+  start["start"]["position_m"] = {0, 0, 1e30};
+  EXPECT_THROW(parse(start), InputError);
+  json poses = {{"fps", 25},
+                {"frames", 1},
+                {"camera", {{"width", 64}, {"height", 48}, {"hfov_deg", 60}}},
+                {"poses", {{{1, 0, 0, 1e200}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}}}};
+  try {
+    parse(poses);
+    FAIL() << "accepted a pose at 1e200 m";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), "/poses/0");
+  }
+}
+
 }  // namespace
 }  // namespace warpcheck

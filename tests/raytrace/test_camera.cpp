@@ -2,6 +2,8 @@
 // focal, and strict parsing of camera JSON.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 #include <warpcheck/raytrace/camera.h>
@@ -224,6 +226,51 @@ TEST(Camera, PoseRulesAndUnknownKeys) {
       R"({"width": 64, "height": 48, "hfov_deg": 60, "position_m": [0, 0, 0], "yaw_deg": 3})");
   EXPECT_EQ(e.where(), "/yaw_deg");
   EXPECT_EQ(e.whatPart(), "unknown key");
+}
+
+}  // namespace
+}  // namespace warpcheck
+
+namespace warpcheck {
+namespace {
+
+TEST(Camera, FieldOfViewIsWithinZeroTo179Degrees) {
+  // docs/input-checks.md: focal_px 1e-20 (a 180° view) hit an Embree assertion.
+  const InputError tiny = cameraError(
+      R"({"width": 64, "height": 48, "focal_px": 1e-20, "position_m": [0, 0, 0]})");
+  EXPECT_EQ(tiny.where(), "/focal_px");
+  EXPECT_NE(tiny.whatPart().find("outside (0°, 179°]"), std::string::npos) << tiny.whatPart();
+  // The smallest accepted focal length gives exactly 179°.
+  const double f = minFocalPx(64);
+  EXPECT_NEAR(2 * glm::degrees(std::atan(32.0 / f)), kMaxHfovDeg, 1e-9);
+  EXPECT_EQ(cameraFromJson(fmt::format(R"({{"width": 64, "height": 48, "focal_px": {},
+                                           "position_m": [0, 0, 0]}})",
+                                       f))
+                .intrinsics.fx,
+            f);
+  EXPECT_EQ(cameraError(R"({"width": 64, "height": 48, "hfov_deg": 179.5, "position_m": [0, 0, 0]})")
+                .where(),
+            "/hfov_deg");
+  EXPECT_EQ(
+      cameraFromJson(R"({"width": 64, "height": 48, "hfov_deg": 179, "position_m": [0, 0, 0]})")
+          .intrinsics.width,
+      64);
+}
+
+TEST(Camera, PositionsAreWithinTheCoordinateCap) {
+  EXPECT_EQ(cameraFromJson(R"({"width": 64, "height": 48, "hfov_deg": 60,
+                               "position_m": [-1e7, 1e7, 0]})")
+                .position(),
+            glm::dvec3(-1e7, 1e7, 0));
+  const InputError far = cameraError(
+      R"({"width": 64, "height": 48, "hfov_deg": 60, "position_m": [0, 2e18, 0]})");
+  EXPECT_EQ(far.where(), "/position_m");
+  EXPECT_NE(far.whatPart().find("|y| = 2e+18 is above the cap of 1e+07 m"), std::string::npos)
+      << far.whatPart();
+  const InputError pose = cameraError(R"({"width": 64, "height": 48, "hfov_deg": 60,
+      "world_from_camera": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 1e200], [0, 0, 0, 1]]})");
+  EXPECT_EQ(pose.where(), "/world_from_camera");
+  EXPECT_NE(pose.whatPart().find("|z| = 1e+200"), std::string::npos) << pose.whatPart();
 }
 
 }  // namespace
