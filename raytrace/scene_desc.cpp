@@ -138,7 +138,9 @@ SceneDesc parseSceneDesc(const nlohmann::json& json, const std::string& file) {
   JsonObject o(json, file);
   SceneDesc d;
   d.file = file;
-  d.name = o.string("name");
+  // The file's stem is the natural default ("hills" for hills.json).
+  const std::string stem = std::filesystem::path(file).stem().string();
+  d.name = o.has("name") || stem.empty() ? o.string("name") : o.string("name", stem);
   if (d.name.empty()) o.fail("name", "must not be empty");
   d.description = o.string("description", "");
   d.terrain = parseTerrain(o.object("terrain"), file);

@@ -76,7 +76,7 @@ struct ShadingDesc {
 
 struct SceneDesc {
   std::string file;         ///< the scene file (for messages); empty for in-memory descriptions
-  std::string name;         ///< "name"
+  std::string name;         ///< "name", default: the file's stem
   std::string description;  ///< "description" (optional free text)
   TerrainDesc terrain;
   std::optional<ForestDesc> forest;

@@ -277,6 +277,19 @@ TEST(SceneInput, ValidProceduralParses) {
   EXPECT_EQ(d.terrain.geometry, TerrainGeometry::Grid);
 }
 
+TEST(SceneInput, NameDefaultsToTheFileStem) {
+  json j = validProcedural();
+  j.erase("name");
+  EXPECT_EQ(parseSceneDesc(j, "some/dir/rolling-hills.json").name, "rolling-hills");
+  // Without a file there is no stem to fall back on.
+  try {
+    parseSceneDesc(j, "");
+    ADD_FAILURE() << "accepted a nameless in-memory scene";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.where(), "/name");
+  }
+}
+
 TEST(SceneInput, UnknownKeysAreRejected) {
   json j = validProcedural();
   j["colour"] = "red";
