@@ -5,7 +5,9 @@
 #include <cmath>
 #include <filesystem>
 
+#include <warpcheck/raytrace/camera.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/input_file.h>
 #include <warpcheck/raytrace/strict_json.h>
 
 namespace warpcheck {
@@ -17,14 +19,10 @@ namespace {
 std::string resolveExisting(JsonObject& o, const char* key, const fs::path& baseDir) {
   const std::string given = o.string(key);
   const fs::path resolved = fs::path(given).is_absolute() ? fs::path(given) : baseDir / given;
-  // The error_code overloads: a name the OS refuses (e.g. ENAMETOOLONG) is an InputError too,
-  // not a std::filesystem::filesystem_error.
-  std::error_code ec;
-  if (!fs::is_regular_file(resolved, ec)) {
-    o.fail(key,
-           ec ? fmt::format("\"{}\" cannot be checked: {} (resolved to {})", given, ec.message(),
-                            resolved.string())
-              : fmt::format("\"{}\" does not exist (resolved to {})", given, resolved.string()));
+  // The same rule as every reader (raytrace/input_file.h), so "is a directory" or "is a FIFO"
+  // is said here, at the key, before any work.
+  if (const auto problem = inputFileProblem(resolved.string(), kMaxJsonFileBytes)) {
+    o.fail(key, fmt::format("\"{}\" {} (resolved to {})", given, *problem, resolved.string()));
   }
   return resolved.lexically_normal().string();
 }
@@ -36,7 +34,7 @@ RefreshPolicy parseRefresh(JsonObject o, const RefreshPolicy& defaults) {
                                       r.kind == RefreshPolicy::Kind::Open ? "open" : "closed");
   r.kind = policy == "open" ? RefreshPolicy::Kind::Open : RefreshPolicy::Kind::Closed;
   r.interval = int(o.integer("interval", r.interval, 1, 100000));
-  r.thresholdPx = o.number("threshold_px", r.thresholdPx, Range::positive());
+  r.thresholdPx = o.number("threshold_px", r.thresholdPx, Range{0.0, kMaxThresholdPx, true, false});
   const std::string predictor =
       o.choice("predictor", {"sample", "bound"},
                r.predictor == RefreshPolicy::Predictor::Sample ? "sample" : "bound");
@@ -52,7 +50,15 @@ RefreshPolicy parseRefresh(JsonObject o, const RefreshPolicy& defaults) {
 SequenceSpec parseSequence(JsonObject o, const fs::path& baseDir, const RefreshPolicy& defaults) {
   SequenceSpec s;
   s.pathFile = resolveExisting(o, "path", baseDir);
+  const bool named = o.has("name");
   s.name = o.string("name", fs::path(s.pathFile).stem().string());
+  if (const auto problem = outputNameProblem(s.name)) {
+    o.fail(named ? "name" : "path",
+           named ? *problem
+                 : fmt::format("the default sequence name \"{}\" (the path's stem) {}; give a "
+                               "\"name\"",
+                               s.name, *problem));
+  }
   s.refresh = o.has("refresh") ? parseRefresh(o.object("refresh"), defaults) : defaults;
   if (o.has("candidate")) {
     const std::string given = o.string("candidate");
@@ -80,6 +86,28 @@ SequenceSpec parseSequence(JsonObject o, const fs::path& baseDir, const RefreshP
 
 }  // namespace
 
+std::optional<std::string> outputNameProblem(std::string_view name) {
+  if (name.empty()) return std::string("must not be empty");
+  if (name.size() > kMaxOutputNameChars) {
+    return fmt::format("is {} characters long, above the cap of {}", name.size(),
+                       kMaxOutputNameChars);
+  }
+  if (name == "." || name == "..") {
+    return fmt::format("\"{}\" is not allowed (it would name a directory above or at --out)",
+                       name);
+  }
+  for (const char c : name) {
+    const bool allowed = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
+                         (c >= '0' && c <= '9') || c == '.' || c == '_' || c == '-';
+    if (!allowed) {
+      return fmt::format("\"{}\" has a character outside [A-Za-z0-9._-] (it names a directory "
+                         "under --out)",
+                         name);
+    }
+  }
+  return std::nullopt;
+}
+
 ExperimentConfig loadExperiment(const std::string& path) {
   return parseExperiment(loadJsonFile(path), path);
 }
@@ -99,8 +127,17 @@ ExperimentConfig parseExperiment(const nlohmann::json& value, const std::string&
     o.fail("sequences", "expected a non-empty array of sequence objects");
   }
   for (size_t i = 0; i < sequences.size(); ++i) {
-    c.sequences.push_back(parseSequence(
-        JsonObject(sequences[i], path, fmt::format("/sequences/{}", i)), baseDir, defaults));
+    const std::string where = fmt::format("/sequences/{}", i);
+    c.sequences.push_back(parseSequence(JsonObject(sequences[i], path, where), baseDir, defaults));
+    // Each sequence writes sequences/<name>/ under --out: a repeated name would overwrite.
+    for (size_t k = 0; k < i; ++k) {
+      if (c.sequences[k].name == c.sequences[i].name) {
+        throw InputError(path, where + "/name",
+                         fmt::format("\"{}\" is also the name of /sequences/{}; names must be "
+                                     "unique",
+                                     c.sequences[i].name, k));
+      }
+    }
   }
   c.occlusion = o.boolean("occlusion", c.occlusion);
   c.imageMetrics = o.boolean("image_metrics", c.imageMetrics);
@@ -108,9 +145,14 @@ ExperimentConfig parseExperiment(const nlohmann::json& value, const std::string&
   c.searchLongestInterval = o.boolean("search_longest_interval", c.searchLongestInterval);
   c.frameLimit = int(o.integer("frame_limit", 0, 0, 1000000));
   if (o.has("resolution")) {
-    const auto wh = o.numbers("resolution", 2, Range::closed(1, 16384));
+    const auto wh = o.numbers("resolution", 2, Range::closed(1, kMaxImageSide));
     if (wh[0] != std::floor(wh[0]) || wh[1] != std::floor(wh[1])) {
       o.fail("resolution", "width and height must be integers");
+    }
+    if (!imageSizeWithinCaps((long long)wh[0], (long long)wh[1])) {
+      o.fail("resolution",
+             fmt::format("{}x{} = {} pixels is above the cap of {} (kMaxImagePixels)", wh[0], wh[1],
+                         wh[0] * wh[1], kMaxImagePixels));
     }
     c.widthOverride = int(wh[0]);
     c.heightOverride = int(wh[1]);

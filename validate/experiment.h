@@ -6,6 +6,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace warpcheck {
@@ -48,7 +49,22 @@ struct ExperimentConfig {
   int widthOverride = 0, heightOverride = 0;  ///< if > 0, render at this size instead
 };
 
-/// Loads and validates an experiment file; every path inside is resolved and must exist.
+/// Longest accepted output name (a sequence's, later a sweep job's): well within NAME_MAX with
+/// room for the suffixes and temporaries written beside it.
+inline constexpr size_t kMaxOutputNameChars = 128;
+
+/// The one rule for names that become a file or directory name under --out (sequences, later
+/// sweep jobs; docs/input-checks.md): 1..kMaxOutputNameChars of [A-Za-z0-9._-], not "." or
+/// "..". Returns what is wrong with `name`, or nothing.
+std::optional<std::string> outputNameProblem(std::string_view name);
+
+/// Closed-loop thresholds above this many pixels are certainly typos (an error of 1e4 px is
+/// beyond any image).
+inline constexpr double kMaxThresholdPx = 1e4;
+
+/// Loads and validates an experiment file; every path inside is resolved and must name a
+/// regular file (the candidate a directory); sequence names follow outputNameProblem and are
+/// unique.
 ExperimentConfig loadExperiment(const std::string& path);
 
 /// The same from an already parsed JSON value; `path` (the file it came from) is used in
