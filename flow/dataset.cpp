@@ -448,7 +448,11 @@ std::vector<int> parseBases(JsonObject& o, int frameCount) {
 
 DatasetIndex readDatasetIndex(const std::string& dir) {
   const std::string file = dir + "/" + kIndexFile;
-  const nlohmann::json json = loadJsonFile(file);
+  return parseDatasetIndex(loadJsonFile(file), file, dir);
+}
+
+DatasetIndex parseDatasetIndex(const nlohmann::json& json, const std::string& file,
+                               const std::string& dir) {
   JsonObject o(json, file);
   DatasetIndex index;
   index.dir = dir;

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -134,5 +135,10 @@ struct DatasetIndex {
 /// referring to existing frames, models known, file names relative and inside the dataset.
 /// InputError naming the file and JSON path otherwise. Does not open the referenced files.
 DatasetIndex readDatasetIndex(const std::string& dir);
+
+/// The same from an already parsed dataset.json; `file` is used in messages, `dir` is the
+/// dataset directory recorded in the index.
+DatasetIndex parseDatasetIndex(const nlohmann::json& json, const std::string& file,
+                               const std::string& dir);
 
 }  // namespace warpcheck

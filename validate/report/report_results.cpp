@@ -189,12 +189,19 @@ bool ResultsData::anyPaperValues() const {
   return false;
 }
 
-ResultsData readResults(const std::string& path) {
-  const nlohmann::json j = loadJsonFile(path);
+ResultsData readResults(const std::string& path) { return parseResults(loadJsonFile(path), path); }
+
+ResultsData parseResults(const nlohmann::json& j, const std::string& path) {
   const Reader root(j, path, "");
   if (root.string("format") != "warpcheck-results") {
     root.fail("format",
               fmt::format("expected \"warpcheck-results\", got {}", shortDump(j.at("format"))));
+  }
+  // A newer writer may have changed what the fields mean: refuse rather than misreport.
+  const double version = root.number("version");
+  if (version != kResultsVersion) {
+    root.fail("version", fmt::format("{} is not supported; this warpcheck reads version {}",
+                                     shortDump(j.at("version")), kResultsVersion));
   }
   ResultsData r;
   r.file = path;

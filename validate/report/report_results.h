@@ -55,9 +55,15 @@ struct ResultsData {
   bool anyPaperValues() const;
 };
 
-/// Reads and checks results.json. A missing file, invalid JSON, a wrong "format", a wrongly
-/// typed value or a per-frame array whose length differs from "frames" is an InputError naming
-/// the file and the JSON path.
+/// The results.json "version" this reader understands (docs/design.md §5).
+inline constexpr int kResultsVersion = 1;
+
+/// Reads and checks results.json. A missing file, invalid JSON, a wrong "format" or "version",
+/// a wrongly typed value or a per-frame array whose length differs from "frames" is an
+/// InputError naming the file and the JSON path.
 ResultsData readResults(const std::string& path);
+
+/// The same from an already parsed value; `file` is used in messages.
+ResultsData parseResults(const nlohmann::json& value, const std::string& file);
 
 }  // namespace warpcheck::report
