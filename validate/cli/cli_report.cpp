@@ -22,7 +22,12 @@ struct ReportArgs {
 void runReport(const ReportArgs& args) {
   // Check every directory before writing any report (docs/design.md §8: validate before work).
   for (const std::string& dir : args.dirs) {
-    if (!std::filesystem::is_regular_file(dir + "/results.json")) {
+    std::error_code ec;
+    if (!std::filesystem::exists(dir, ec)) throw InputError(dir, "DIR", "does not exist");
+    if (!std::filesystem::is_directory(dir, ec)) {
+      throw InputError(dir, "DIR", "is not a directory (give a results directory)");
+    }
+    if (!std::filesystem::exists(dir + "/results.json", ec)) {
       throw InputError(dir, "DIR",
                        "no results.json in this directory (write one with "
                        "`warpcheck run` or `warpcheck paper`)");

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/input_error.h>
 #include <warpcheck/validate/experiment_runner.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/results_writer.h>
@@ -19,6 +20,9 @@ namespace warpcheck {
 
 namespace {
 
+/// Largest --frames: the experiment key "frame_limit" has the same cap.
+constexpr long long kMaxFrameLimit = 1000000;
+
 /// The options `run` and `paper` share; `experiment` is positional for `run` and an option
 /// for `paper`.
 struct RunArgs {
@@ -34,14 +38,28 @@ struct RunFlavour {
 };
 
 void addSharedOptions(CLI::App& cmd, RunArgs& args) {
+  // A validator of our own: CLI11's NonNegativeNumber prints its bound, DBL_MAX, in full.
   cmd.add_option("--frames", args.frameLimit, "Run at most this many frames per path (0 = all)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Validator(
+          [](const std::string& value) -> std::string {
+            long long n = -1;
+            if (!CLI::detail::lexical_cast(value, n) || n < 0 || n > kMaxFrameLimit) {
+              return fmt::format("must be an integer >= 0 (at most {}), got '{}'", kMaxFrameLimit,
+                                 value);
+            }
+            return {};
+          },
+          "INT >= 0"));
   cmd.add_flag("--no-report", args.noReport, "Skip writing DIR/report/");
 }
 
 /// Checks that the output directory can be written (or created) before any work starts,
 /// without creating it: a run that fails on its inputs leaves nothing behind.
 void checkOutputDir(const std::string& dir) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec)) {
+    throw InputError(dir, "--out", "exists and is not a directory");
+  }
   if (std::filesystem::is_directory(dir)) {
     checkOutputPath(dir + "/results.json", "--out");
   } else {

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <exception>
 #include <optional>
+#include <string>
 
 #include "cli_dataset.h"
 #include "cli_render.h"
@@ -26,6 +27,32 @@ void printError(std::string message) {
     message.replace(at, 1, "; ");
   }
   fmt::print(stderr, "warpcheck: error: {}\n", message);
+}
+
+/// The first argument that is not a global option, if it names no subcommand: CLI11 would
+/// report it as "A subcommand is required" (docs/input-checks.md).
+std::optional<std::string> unknownSubcommand(const CLI::App& app, int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--threads") {
+      ++i;  // its value
+      continue;
+    }
+    if (!arg.empty() && arg[0] == '-') continue;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      if (sub->check_name(arg)) return std::nullopt;
+    }
+    return arg;
+  }
+  return std::nullopt;
+}
+
+std::string subcommandNames(const CLI::App& app) {
+  std::string names;
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  }
+  return names;
 }
 
 }  // namespace
@@ -57,6 +84,12 @@ int main(int argc, char** argv) {
   warpcheck::addPaperCommand(app);
   warpcheck::addReportCommand(app);
 
+  if (const auto unknown = unknownSubcommand(app, argc, argv)) {
+    printError(fmt::format("unknown subcommand '{}' (expected one of: {}; run with --help for "
+                           "usage)",
+                           *unknown, subcommandNames(app)));
+    return kExitInput;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
