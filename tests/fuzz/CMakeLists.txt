@@ -7,10 +7,10 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 
 # Coverage feedback must reach the parsers inside the libraries, not just the fuzz entry points:
-# instrument the three libraries (this build directory only) and make everything that links them
+# instrument the four libraries (this build directory only) and make everything that links them
 # link the sanitizer runtimes. -fno-sanitize-recover turns every UBSan report into a finding.
 set(WARPCHECK_FUZZ_SANITIZERS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all)
-foreach(library warpcheck_raytrace warpcheck_flow warpcheck_validate)
+foreach(library warpcheck_raytrace warpcheck_flow warpcheck_validate warpcheck_report)
   target_compile_options(${library} PRIVATE ${WARPCHECK_FUZZ_SANITIZERS} -fno-omit-frame-pointer)
   target_link_options(${library} INTERFACE ${WARPCHECK_FUZZ_SANITIZERS})
 endforeach()
@@ -29,3 +29,7 @@ warpcheck_fuzzer(fuzz_pfm warpcheck::flow)
 warpcheck_fuzzer(fuzz_scene_json warpcheck::raytrace)
 warpcheck_fuzzer(fuzz_camera_path warpcheck::flow)
 warpcheck_fuzzer(fuzz_experiment warpcheck::validate)
+warpcheck_fuzzer(fuzz_json_text warpcheck::raytrace)
+warpcheck_fuzzer(fuzz_camera warpcheck::raytrace)
+warpcheck_fuzzer(fuzz_dataset_index warpcheck::flow)
+warpcheck_fuzzer(fuzz_results warpcheck::report)
