@@ -220,9 +220,9 @@ CameraPath parseCameraPath(const nlohmann::json& value, const std::string& file,
       // The velocity caps bound each step, not the whole flight: a long path can still leave
       // the coordinates float ray tracing resolves (camera.h).
       if (const auto problem = positionProblem(glm::dvec3(path.worldFromCamera[k][3]))) {
-        root.fail("ego_velocity", fmt::format("the camera leaves the bounds at frame {} (t = {:g} s): "
-                                              "{}",
-                                              k, path.timeOf(int(k)), *problem));
+        root.fail("ego_velocity",
+                  fmt::format("the camera leaves the bounds at frame {} (t = {:g} s): {}", k,
+                              path.timeOf(int(k)), *problem));
       }
     }
   }

@@ -29,9 +29,10 @@ std::optional<std::string> positionProblem(const glm::dvec3& p) {
   for (int axis = 0; axis < 3; ++axis) {
     // !(<=) also catches NaN.
     if (!(std::abs(p[axis]) <= kMaxCoordinateM)) {
-      return fmt::format("position [{}, {}, {}]: |{}| = {} is above the cap of {:g} m "
-                         "(kMaxCoordinateM: what float ray tracing resolves)",
-                         p.x, p.y, p.z, "xyz"[axis], std::abs(p[axis]), kMaxCoordinateM);
+      return fmt::format(
+          "position [{}, {}, {}]: |{}| = {} is above the cap of {:g} m "
+          "(kMaxCoordinateM: what float ray tracing resolves)",
+          p.x, p.y, p.z, "xyz"[axis], std::abs(p[axis]), kMaxCoordinateM);
     }
   }
   return std::nullopt;

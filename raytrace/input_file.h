@@ -23,7 +23,8 @@ inline constexpr std::uintmax_t kNoFileSizeCap = UINTMAX_MAX;
 std::optional<std::string> inputFileProblem(const std::string& path, std::uintmax_t maxBytes);
 
 /// Throws InputError(path, where, problem) if inputFileProblem(path, maxBytes) finds one.
-void checkInputFile(const std::string& path, std::uintmax_t maxBytes, const std::string& where = "");
+void checkInputFile(const std::string& path, std::uintmax_t maxBytes,
+                    const std::string& where = "");
 
 /// checkInputFile, then the whole file as bytes. The file is opened without blocking and checked
 /// again on the open descriptor, so a file swapped for a FIFO after the check cannot hang it,

@@ -60,14 +60,15 @@ class DuplicateKeyCheck {
         Frame& object = frames_.back();
         object.key = parsed.get<std::string>();
         if (!object.keys.insert(object.key).second) {
-          throw InputError(file_, object.path + "/" + object.key,
-                           fmt::format("duplicate key \"{}\" (a key may appear once per object)",
-                                       object.key));
+          throw InputError(
+              file_, object.path + "/" + object.key,
+              fmt::format("duplicate key \"{}\" (a key may appear once per object)", object.key));
         }
         break;
       }
       case Event::value:
-        childPath();
+        // A scalar needs no path, only its place in an enclosing array.
+        if (!frames_.empty() && frames_.back().isArray) ++frames_.back().next;
         break;
     }
     return true;

@@ -93,16 +93,16 @@ std::optional<std::string> outputNameProblem(std::string_view name) {
                        kMaxOutputNameChars);
   }
   if (name == "." || name == "..") {
-    return fmt::format("\"{}\" is not allowed (it would name a directory above or at --out)",
-                       name);
+    return fmt::format("\"{}\" is not allowed (it would name a directory above or at --out)", name);
   }
   for (const char c : name) {
     const bool allowed = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
                          (c >= '0' && c <= '9') || c == '.' || c == '_' || c == '-';
     if (!allowed) {
-      return fmt::format("\"{}\" has a character outside [A-Za-z0-9._-] (it names a directory "
-                         "under --out)",
-                         name);
+      return fmt::format(
+          "\"{}\" has a character outside [A-Za-z0-9._-] (it names a directory "
+          "under --out)",
+          name);
     }
   }
   return std::nullopt;
@@ -150,9 +150,8 @@ ExperimentConfig parseExperiment(const nlohmann::json& value, const std::string&
       o.fail("resolution", "width and height must be integers");
     }
     if (!imageSizeWithinCaps((long long)wh[0], (long long)wh[1])) {
-      o.fail("resolution",
-             fmt::format("{}x{} = {} pixels is above the cap of {} (kMaxImagePixels)", wh[0], wh[1],
-                         wh[0] * wh[1], kMaxImagePixels));
+      o.fail("resolution", fmt::format("{}x{} = {} pixels is above the cap of {} (kMaxImagePixels)",
+                                       wh[0], wh[1], wh[0] * wh[1], kMaxImagePixels));
     }
     c.widthOverride = int(wh[0]);
     c.heightOverride = int(wh[1]);

@@ -31,7 +31,8 @@ const char* kCamera = R"({"width": 32, "height": 24, "hfov_deg": 60, "position_m
 std::string pathJson(const std::string& fps, const std::string& frames, const std::string& ego) {
   return R"({"fps": )" + fps + R"(, "frames": )" + frames +
          R"(, "camera": {"width": 32, "height": 24, "hfov_deg": 60},
-  "start": {"position_m": [500, 500, 300], "pitch_deg": -10}, "ego_velocity": {)" + ego + "}}";
+  "start": {"position_m": [500, 500, 300], "pitch_deg": -10}, "ego_velocity": {)" +
+         ego + "}}";
 }
 
 /// An experiment on scenes/flat.json with the given sequences array and extra keys.
@@ -113,8 +114,8 @@ TEST_F(CliHostileInputsTest, EachExitsTwoWithItsMessageAndLeavesTheOutputAlone) 
   write("dotdot.json", experimentJson("[" + sequence(R"(, "name": "..")") + "]"));
   write("twice.json", experimentJson("[" + sequence(R"(, "name": "A")") + ", " +
                                      sequence(R"(, "name": "A")") + "]"));
-  write("big_resolution.json", experimentJson("[" + sequence("") + "]",
-                                              R"(, "resolution": [16384, 16384])"));
+  write("big_resolution.json",
+        experimentJson("[" + sequence("") + "]", R"(, "resolution": [16384, 16384])"));
   write("threshold.json", experimentJson("[" + sequence(R"(, "refresh": {"policy": "closed",
     "threshold_px": 1e308})") + "]"));
   write("path_is_dir.json",
@@ -140,7 +141,8 @@ TEST_F(CliHostileInputsTest, EachExitsTwoWithItsMessageAndLeavesTheOutputAlone) 
       // 1. nesting depth
       {"deep scene", render(path("deep.json"), camera), "nested deeper than 256 levels", out},
       {"deep camera", render(scene, path("deep.json")), "nested deeper than 256 levels", out},
-      {"deep camera path", "dataset '" + scene + "' " + q("deep_path.json") + " --out '" + out + "'",
+      {"deep camera path",
+       "dataset '" + scene + "' " + q("deep_path.json") + " --out '" + out + "'",
        "nested deeper than 256 levels", out},
       {"deep experiment", runExperiment("deep.json"), "nested deeper than 256 levels", out},
       {"deep results.json", "report " + q("deep_results"), "nested deeper than 256 levels",
@@ -178,8 +180,8 @@ TEST_F(CliHostileInputsTest, EachExitsTwoWithItsMessageAndLeavesTheOutputAlone) 
        "/sequences/0/path: \"a_directory.json\" is a directory", out},
       {"scene is a directory", render(path("a_directory.json"), camera),
        "a_directory.json: is a directory, expected a file", out},
-      {"unknown subcommand", "frobnicate", "unknown subcommand 'frobnicate' (expected one of: render",
-       out},
+      {"unknown subcommand", "frobnicate",
+       "unknown subcommand 'frobnicate' (expected one of: render", out},
       {"--frames -5", "run " + q("evil.json") + " --frames -5 --out '" + out + "'",
        "must be an integer >= 0", out},
       // 13. silent acceptance

@@ -372,7 +372,8 @@ TEST_F(FlowIoTest, WriteFlowFileDispatchesOnExtension) {
   expectRejected(path("x.tiff"), [&] { writeFlowFile(path("x.tiff"), flow); }, {"extension", ".tiff"});
   putText(path("x.txt"), "hello");
   expectRejected(path("x.txt"), [&] { readFlowFile(path("x.txt")); }, {"unsupported flow format"});
-  expectRejected(path("missing.flo"), [&] { readFlowFile(path("missing.flo")); }, {"No such file"});
+  expectRejected(path("missing.flo"), [&] { readFlowFile(path("missing.flo")); },
+                 {"does not exist"});
 }
 
 // ---- malformed input -----------------------------------------------------------------------------

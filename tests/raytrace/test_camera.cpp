@@ -236,8 +236,8 @@ namespace {
 
 TEST(Camera, FieldOfViewIsWithinZeroTo179Degrees) {
   // docs/input-checks.md: focal_px 1e-20 (a 180° view) hit an Embree assertion.
-  const InputError tiny = cameraError(
-      R"({"width": 64, "height": 48, "focal_px": 1e-20, "position_m": [0, 0, 0]})");
+  const InputError tiny =
+      cameraError(R"({"width": 64, "height": 48, "focal_px": 1e-20, "position_m": [0, 0, 0]})");
   EXPECT_EQ(tiny.where(), "/focal_px");
   EXPECT_NE(tiny.whatPart().find("outside (0°, 179°]"), std::string::npos) << tiny.whatPart();
   // The smallest accepted focal length gives exactly 179°.
@@ -248,9 +248,10 @@ TEST(Camera, FieldOfViewIsWithinZeroTo179Degrees) {
                                        f))
                 .intrinsics.fx,
             f);
-  EXPECT_EQ(cameraError(R"({"width": 64, "height": 48, "hfov_deg": 179.5, "position_m": [0, 0, 0]})")
-                .where(),
-            "/hfov_deg");
+  EXPECT_EQ(
+      cameraError(R"({"width": 64, "height": 48, "hfov_deg": 179.5, "position_m": [0, 0, 0]})")
+          .where(),
+      "/hfov_deg");
   EXPECT_EQ(
       cameraFromJson(R"({"width": 64, "height": 48, "hfov_deg": 179, "position_m": [0, 0, 0]})")
           .intrinsics.width,
@@ -262,8 +263,8 @@ TEST(Camera, PositionsAreWithinTheCoordinateCap) {
                                "position_m": [-1e7, 1e7, 0]})")
                 .position(),
             glm::dvec3(-1e7, 1e7, 0));
-  const InputError far = cameraError(
-      R"({"width": 64, "height": 48, "hfov_deg": 60, "position_m": [0, 2e18, 0]})");
+  const InputError far =
+      cameraError(R"({"width": 64, "height": 48, "hfov_deg": 60, "position_m": [0, 2e18, 0]})");
   EXPECT_EQ(far.where(), "/position_m");
   EXPECT_NE(far.whatPart().find("|y| = 2e+18 is above the cap of 1e+07 m"), std::string::npos)
       << far.whatPart();

@@ -40,7 +40,8 @@ TEST(OutputName, AllowsOnlyPortableNamesThatStayInTheDirectory) {
 }
 
 TEST(Experiment, SequenceNamesFollowTheRuleAndAreUnique) {
-  const InputError evil = errorOf(withSequences({{{"path", "../paths/tz.json"}, {"name", "../../evil"}}}));
+  const InputError evil =
+      errorOf(withSequences({{{"path", "../paths/tz.json"}, {"name", "../../evil"}}}));
   EXPECT_EQ(evil.file(), kFile);
   EXPECT_EQ(evil.where(), "/sequences/0/name");
   EXPECT_EQ(errorOf(withSequences({{{"path", "../paths/tz.json"}, {"name", ".."}}})).where(),
@@ -50,10 +51,9 @@ TEST(Experiment, SequenceNamesFollowTheRuleAndAreUnique) {
   EXPECT_EQ(twice.where(), "/sequences/1/name");
   EXPECT_NE(twice.whatPart().find("also the name of /sequences/0"), std::string::npos);
   // Default names (the path's stem) are checked too.
-  EXPECT_EQ(
-      errorOf(withSequences({{{"path", "../paths/tz.json"}}, {{"path", "../paths/tz.json"}}}))
-          .where(),
-      "/sequences/1/name");
+  EXPECT_EQ(errorOf(withSequences({{{"path", "../paths/tz.json"}}, {{"path", "../paths/tz.json"}}}))
+                .where(),
+            "/sequences/1/name");
 }
 
 TEST(Experiment, ResolutionAndThresholdCapsNameFileAndPath) {
@@ -62,8 +62,9 @@ TEST(Experiment, ResolutionAndThresholdCapsNameFileAndPath) {
   const InputError e = errorOf(big);
   EXPECT_EQ(e.file(), kFile);
   EXPECT_EQ(e.where(), "/resolution");
-  nlohmann::json threshold = withSequences(
-      {{{"path", "../paths/tz.json"}, {"refresh", {{"policy", "closed"}, {"threshold_px", 1e308}}}}});
+  nlohmann::json threshold =
+      withSequences({{{"path", "../paths/tz.json"},
+                      {"refresh", {{"policy", "closed"}, {"threshold_px", 1e308}}}}});
   const InputError t = errorOf(threshold);
   EXPECT_EQ(t.where(), "/sequences/0/refresh/threshold_px");
   EXPECT_EQ(t.whatPart(), "1e+308 is outside (0, 10000]");

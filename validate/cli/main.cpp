@@ -85,9 +85,10 @@ int main(int argc, char** argv) {
   warpcheck::addReportCommand(app);
 
   if (const auto unknown = unknownSubcommand(app, argc, argv)) {
-    printError(fmt::format("unknown subcommand '{}' (expected one of: {}; run with --help for "
-                           "usage)",
-                           *unknown, subcommandNames(app)));
+    printError(
+        fmt::format("unknown subcommand '{}' (expected one of: {}; run with --help for "
+                    "usage)",
+                    *unknown, subcommandNames(app)));
     return kExitInput;
   }
   try {
