@@ -11,7 +11,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "number_text.h"
+#include <warpcheck/validate/report/number_text.h>
 
 namespace warpcheck {
 
