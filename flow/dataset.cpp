@@ -11,6 +11,7 @@
 #include <utility>
 
 #include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/staged_directory.h>
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/commanded_motion.h>
 #include <warpcheck/flow/depth_image_warp.h>
@@ -260,12 +261,16 @@ void prepareDatasetDirectory(const std::string& outDir) {
 // ---- export ---------------------------------------------------------------------------------
 
 void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOptions& options,
-                   const std::string& outDir, const std::string& sceneFile,
+                   const std::string& finalOutDir, const std::string& sceneFile,
                    const std::string& pathFile) {
   checkDatasetOptions(options);
   const Intrinsics& in = path.intrinsics;
   const int frameCount = int(path.worldFromCamera.size());
   if (frameCount < 1) throw InputError(pathFile, "/frames", "the path has no frames");
+  // Every file goes to a staging directory beside --out, moved into place last
+  // (docs/design.md §8): --out holds one complete dataset, never a mix of two runs.
+  StagedDirectory staged(finalOutDir, "--out", {kIndexFile, "frames", "flow"});
+  const std::string& outDir = staged.path();
   DatasetWriter writer(scene, path, options, outDir);
   if (writer.models().size() > 1) checkFlowModelInputs(in, size_t(in.pixelCount()));
   prepareDatasetDirectory(outDir);
@@ -325,6 +330,7 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   index["pairs"] = std::move(pairRecords);
   // Last, so its presence means every file it names is complete (docs/design.md §8).
   writeFileAtomically(outDir + "/" + kIndexFile, index.dump(2) + "\n");
+  staged.commit();
 }
 
 // ---- reading --------------------------------------------------------------------------------

@@ -84,8 +84,11 @@ void checkDatasetDirectory(const std::string& outDir);
 void prepareDatasetDirectory(const std::string& outDir);
 
 /// Renders every frame of `path` in `scene` and writes the dataset into `outDir` (layout
-/// above). Validates the options and prepares the directory first. Every file is written
-/// atomically (temporary name + rename) and dataset.json last. `sceneFile` and `pathFile` are
+/// above). Validates the options and prepares the directory first. Every file is written into
+/// a staging directory beside `outDir` that replaces it as a whole at the end
+/// (raytrace/staged_directory.h): `outDir` holds the previous complete dataset until then, and
+/// no file of it survives; an existing `outDir` holding other entries than dataset.json,
+/// frames/ and flow/ is an InputError. `sceneFile` and `pathFile` are
 /// recorded in dataset.json as given. Deterministic: the same inputs give the same bytes for
 /// any thread count (dataset.json holds no time stamps).
 void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOptions& options,

@@ -1,6 +1,7 @@
 #include <warpcheck/raytrace/atomic_file.h>
 
 #include <fmt/format.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -8,6 +9,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <regex>
+#include <set>
 
 #include <warpcheck/raytrace/input_error.h>
 
@@ -22,12 +26,49 @@ fs::path directoryOf(const std::string& path) {
   return parent.empty() ? fs::path(".") : parent;
 }
 
+/// Extensions longer than this are not kept in the temporary name (no format has one).
+constexpr size_t kMaxKeptExtension = 16;
+constexpr std::string_view kTempPrefix = ".wc-tmp-";
+
 std::string makeTempPath(const std::string& finalPath) {
   static std::atomic<unsigned long long> counter{0};
   const fs::path p(finalPath);
-  const std::string name = fmt::format(".{}.tmp-{}-{}{}", p.stem().string(), long(::getpid()),
-                                       counter.fetch_add(1), p.extension().string());
+  std::string ext = p.extension().string();
+  if (ext.size() > kMaxKeptExtension) ext.clear();
+  const std::string name =
+      fmt::format("{}{}-{}{}", kTempPrefix, long(::getpid()), counter.fetch_add(1), ext);
   return (p.parent_path() / name).string();
+}
+
+/// The writer's process id if `name` is a temporary of AtomicOutput (this form, or the
+/// `.<stem>.tmp-<pid>-<n><ext>` form of earlier versions), else 0.
+long temporaryOwner(const std::string& name) {
+  static const std::regex current(R"(^\.wc-tmp-([0-9]{1,9})-[0-9]+(\.[^.]*)?$)");
+  static const std::regex earlier(R"(^\..*\.tmp-([0-9]{1,9})-[0-9]+(\.[^.]*)?$)");
+  std::smatch m;
+  if (std::regex_match(name, m, current) || std::regex_match(name, m, earlier)) {
+    return std::stol(m[1].str());
+  }
+  return 0;
+}
+
+/// Removes temporaries that a killed run left in `dir` (their writer no longer exists), once
+/// per directory and process (docs/design.md §8).
+void removeLeftoverTemporaries(const fs::path& dir) {
+  static std::mutex mutex;
+  static std::set<std::string> done;
+  {
+    std::lock_guard lock(mutex);
+    if (!done.insert(fs::absolute(dir).lexically_normal().string()).second) return;
+  }
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const long pid = temporaryOwner(it->path().filename().string());
+    if (pid <= 0 || pid == long(::getpid())) continue;
+    if (::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue;  // its writer is alive
+    std::error_code ignored;
+    if (it->is_regular_file(ignored)) fs::remove(it->path(), ignored);
+  }
 }
 
 }  // namespace
@@ -52,6 +93,7 @@ void checkOutputPath(const std::string& path, const std::string& where) {
 AtomicOutput::AtomicOutput(std::string finalPath)
     : finalPath_(std::move(finalPath)), tempPath_(makeTempPath(finalPath_)) {
   checkOutputPath(finalPath_);
+  removeLeftoverTemporaries(directoryOf(finalPath_));
 }
 
 AtomicOutput::~AtomicOutput() {

@@ -11,9 +11,11 @@ namespace warpcheck {
 /// One output file in progress. Write to tempPath(), then commit(); if the object is destroyed
 /// without commit() (an exception unwound past it), the temporary file is removed.
 ///
-/// The temporary name is `<dir>/.<stem>.tmp-<pid>-<n><ext>`: hidden (so directory scans for
-/// `*.exr` skip it), unique per process and object, and it keeps the final extension because
-/// writers such as OpenImageIO pick the file format from it.
+/// The temporary name is `<dir>/.wc-tmp-<pid>-<n><ext>`: hidden (so directory scans for
+/// `*.exr` skip it), unique per process and object, short whatever the final name's length
+/// (within NAME_MAX), and it keeps the final extension (up to 16 bytes) because writers such
+/// as OpenImageIO pick the file format from it. The first AtomicOutput in a directory removes
+/// the temporaries there whose writing process no longer exists (a killed run's).
 class AtomicOutput {
  public:
   /// Throws InputError if the directory of `finalPath` does not exist or is not writable, or if

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/staged_directory.h>
 #include <warpcheck/validate/experiment_runner.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/results_writer.h>
@@ -65,9 +66,13 @@ ExperimentOutcome runWithProgressLine(const ExperimentConfig& config, const std:
 void runAndWrite(ExperimentConfig config, const RunArgs& args, const RunFlavour& flavour) {
   if (args.frameLimit > 0) config.frameLimit = args.frameLimit;
   checkOutputDir(args.out);
+  // Everything goes to a staging directory beside --out, moved into place last
+  // (docs/design.md §8): --out holds one complete run, never a mix of two.
+  StagedDirectory staged(args.out, "--out", resultsEntries());
   const ExperimentOutcome outcome = runWithProgressLine(config, flavour.command);
-  writeResults(args.out, config, outcome.sequences, outcome.metadata, flavour.table3);
-  if (!args.noReport) writeReport(args.out);
+  writeResults(staged.path(), config, outcome.sequences, outcome.metadata, flavour.table3);
+  if (!args.noReport) writeReport(staged.path(), args.out);
+  staged.commit();
 
   report::printTable3(std::cout, report::table3Rows(outcome.sequences));
   if (flavour.table3 == Table3File::kWrite) {

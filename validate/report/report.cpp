@@ -1,6 +1,7 @@
 #include <fmt/format.h>
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/staged_directory.h>
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/report_pages.h>
@@ -133,7 +134,7 @@ bool copyData(const std::string& resultsDir, const std::string& reportDir, const
 
 }  // namespace
 
-void writeReport(const std::string& resultsDirIn) {
+void writeReport(const std::string& resultsDirIn, const std::string& shownDirIn) {
   std::string resultsDir = resultsDirIn;
   while (resultsDir.size() > 1 && resultsDir.back() == '/') resultsDir.pop_back();
   if (!fs::is_directory(resultsDir)) {
@@ -141,8 +142,10 @@ void writeReport(const std::string& resultsDirIn) {
                      "not a directory (expected a results directory with "
                      "results.json)");
   }
+  const std::string shownDir = shownDirIn.empty() ? resultsDir : shownDirIn;
   const ResultsData results = report::readResults(resultsDir + "/results.json");
-  const std::string reportDir = resultsDir + "/report";
+  StagedDirectory staged(resultsDir + "/report", "DIR", reportEntries());
+  const std::string reportDir = staged.path();
   for (const char* sub : {"", "/plots", "/images", "/data"}) {
     std::error_code ec;
     fs::create_directories(reportDir + sub, ec);
@@ -176,10 +179,9 @@ void writeReport(const std::string& resultsDirIn) {
   const DataCopies data{copyData(resultsDir, reportDir, "frames.csv"),
                         copyData(resultsDir, reportDir, "table3.csv")};
 
-  writeFileAtomically(reportDir + "/summary.md", summaryMarkdown(results, resultsDir, outs, data));
-  // Last: the index only appears once everything it references is complete.
-  writeFileAtomically(reportDir + "/index.html",
-                      indexHtml(results, resultsDir, outs, charts, data));
+  writeFileAtomically(reportDir + "/summary.md", summaryMarkdown(results, shownDir, outs, data));
+  writeFileAtomically(reportDir + "/index.html", indexHtml(results, shownDir, outs, charts, data));
+  staged.commit();
 }
 
 }  // namespace warpcheck

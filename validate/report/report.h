@@ -13,15 +13,25 @@
 ///   images/*.png    colour-wheel legend; images/<sequence>/*.png per sequence
 ///   data/*          copies of results.json, frames.csv and table3.csv
 ///
-/// Files are written atomically (docs/design.md §8), index.html last, so an index never points at a
-/// file that is not complete. docs/report-notes.md describes every element.
+/// The whole of DIR/report/ is written into a staging directory beside it and moved into place
+/// last (raytrace/staged_directory.h, docs/design.md §8): a failed or killed report leaves the
+/// previous report, complete, or none. docs/report-notes.md describes every element.
 #include <string>
+#include <vector>
 
 namespace warpcheck {
 
 /// Writes `resultsDir`/report/. Throws InputError when results.json is missing or malformed, or
 /// a worst-frame EXR is corrupt; a missing worst-frame EXR only leaves its section out (with a
-/// note in the report).
-void writeReport(const std::string& resultsDir);
+/// note in the report). `shownDir` is the results directory the pages name (default
+/// `resultsDir`; `run` writes the report while its results are still staged).
+void writeReport(const std::string& resultsDir, const std::string& shownDir = "");
+
+/// The entries writeReport() writes into DIR/report/.
+inline const std::vector<std::string>& reportEntries() {
+  static const std::vector<std::string> names = {"index.html", "summary.md", "plots", "images",
+                                                 "data"};
+  return names;
+}
 
 }  // namespace warpcheck

@@ -240,6 +240,12 @@ std::string resultsJson(const ExperimentConfig& c, const std::vector<SequenceRes
   return j.dump(1) + "\n";
 }
 
+const std::vector<std::string>& resultsEntries() {
+  static const std::vector<std::string> names = {"results.json", "frames.csv", "table3.csv",
+                                                 "sequences", "report"};
+  return names;
+}
+
 void writeResults(const std::string& dir, const ExperimentConfig& config,
                   const std::vector<SequenceResult>& results, const RunMetadata& meta,
                   Table3File table3) {

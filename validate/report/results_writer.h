@@ -20,6 +20,9 @@ std::string resultsJson(const ExperimentConfig& config, const std::vector<Sequen
 /// Whether a results directory gets table3.csv (the paper run) or not (any other experiment).
 enum class Table3File { kOmit, kWrite };
 
+/// The entries writeResults() and writeReport() write into a results directory.
+const std::vector<std::string>& resultsEntries();
+
 /// Writes results.json, frames.csv and the worst-frame EXRs into `dir` (created if missing),
 /// and table3.csv when asked.
 void writeResults(const std::string& dir, const ExperimentConfig& config,

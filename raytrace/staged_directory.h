@@ -1,0 +1,48 @@
+#pragma once
+/// Output directories that change as a whole (docs/design.md §8): a run writes every file into a
+/// staging directory beside the final one (same parent, so the same file system) and moves it
+/// into place last, so the final directory holds exactly one complete run — the previous one
+/// until the move, the new one after it — and no file of an older run survives.
+///
+/// The move exchanges the two directories atomically (renameat2 RENAME_EXCHANGE) and then
+/// removes the old run; where the file system cannot exchange, the old directory is renamed
+/// away and the staging directory renamed in (then the final name is briefly absent). The
+/// side names are short and fixed per final name (`.wc-stage-<hash>`, `.wc-old-<hash>`, within
+/// NAME_MAX for any final name), so the next run into the same directory finds what a killed
+/// run left: it restores an old run that was renamed away but never replaced, and removes
+/// stale staging and old directories.
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace warpcheck {
+
+class StagedDirectory {
+ public:
+  /// Recovers what a killed run into `finalDir` left, then creates an empty staging directory
+  /// (and any missing parents of `finalDir`). `where` names the option that gave the path.
+  /// `ownedNames` are the entries a run writes into the directory; an existing `finalDir`
+  /// holding anything else is refused (InputError), so a mistyped --out never replaces a
+  /// directory of other files. Hidden temporaries of this project (`.wc-*`) are always allowed.
+  StagedDirectory(std::string finalDir, std::string where, std::vector<std::string> ownedNames);
+  StagedDirectory(const StagedDirectory&) = delete;
+  StagedDirectory& operator=(const StagedDirectory&) = delete;
+  /// Removes the staging directory unless commit() succeeded.
+  ~StagedDirectory();
+
+  /// Where to write the run's files.
+  const std::string& path() const { return staging_; }
+  const std::string& finalPath() const { return final_; }
+  /// Moves the staging directory onto the final name and removes the previous run.
+  /// RuntimeFailure if a rename fails.
+  void commit();
+
+ private:
+  std::string final_, staging_, old_;
+  bool committed_ = false;
+};
+
+/// The fixed side names of `finalDir`: {staging, old}, in the same parent directory.
+std::pair<std::string, std::string> stagedSideNames(const std::string& finalDir);
+
+}  // namespace warpcheck
