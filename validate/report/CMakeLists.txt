@@ -2,9 +2,9 @@
 # reads (HTML, Markdown, SVG plots, PNG images), over the engine's results.
 warpcheck_library(report HEADER_DIR validate/report
   HEADERS
-    report.h report_images.h report_results.h report_svg.h results_writer.h table3_columns.h
+    csv_text.h report.h report_images.h report_results.h report_svg.h results_writer.h table3_columns.h
   SOURCES
-    report.cpp report_charts.cpp report_html.cpp report_images.cpp report_markdown.cpp
+    csv_text.cpp report.cpp report_charts.cpp report_html.cpp report_images.cpp report_markdown.cpp
     report_results.cpp report_svg.cpp results_writer.cpp table3_columns.cpp
   PUBLIC warpcheck::validate
   PRIVATE OpenImageIO::OpenImageIO)

@@ -2,6 +2,7 @@
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/exr_io.h>
 #include <warpcheck/raytrace/frame.h>
+#include <warpcheck/validate/report/csv_text.h>
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/results_writer.h>
 #include <warpcheck/validate/report/table3_columns.h>
@@ -87,7 +88,7 @@ void appendFrameRow(std::string& out, const SequenceResult& seq, const FrameReco
   for (double v : {r.groundTruthS, r.diS, r.diIncrementalS, r.lfS, r.lfIncrementalS}) {
     cells.push_back(roundTripText(v));
   }
-  out += fmt::format("{}\n", fmt::join(cells, ","));
+  out += report::csvRow(cells);
 }
 
 nlohmann::json perFrameArrays(const SequenceResult& seq) {
@@ -203,7 +204,7 @@ void writeWorstFrame(const std::string& dir, const SequenceResult& s) {
 }  // namespace
 
 std::string framesCsv(const std::vector<SequenceResult>& results) {
-  std::string out = fmt::format("{}\n", fmt::join(csvHeader(), ","));
+  std::string out = report::csvRow(csvHeader());
   for (const SequenceResult& s : results)
     for (const FrameRecord& r : s.frames) appendFrameRow(out, s, r);
   return out;

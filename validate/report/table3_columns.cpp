@@ -1,5 +1,6 @@
 #include <fmt/format.h>
 #include <warpcheck/validate/report/number_text.h>
+#include <warpcheck/validate/report/csv_text.h>
 #include <warpcheck/validate/report/table3_columns.h>
 
 #include <algorithm>
@@ -159,13 +160,13 @@ std::string table3Csv(std::span<const Table3Row> rows) {
   std::sort(order.begin(), order.end(), [](const Table3Column* a, const Table3Column* b) {
     return a->csvPosition < b->csvPosition;
   });
-  std::string out = "motion";
-  for (const Table3Column* c : order) out.append(",").append(c->csvName);
-  out += "\n";
+  std::vector<std::string> cells = {"motion"};
+  for (const Table3Column* c : order) cells.push_back(c->csvName);
+  std::string out = csvRow(cells);
   for (const Table3Row& row : rows) {
-    out += row.motion;
-    for (const Table3Column* c : order) out.append(",").append(csvCell(*c, row));
-    out += "\n";
+    cells = {row.motion};
+    for (const Table3Column* c : order) cells.push_back(csvCell(*c, row));
+    out += csvRow(cells);
   }
   return out;
 }
