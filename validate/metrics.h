@@ -7,6 +7,7 @@
 /// every reduction is bit-identical for any TBB thread count.
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <string_view>
@@ -33,6 +34,19 @@ struct FlowStats {
   double flFrac = 0;   ///< KITTI 2015 Fl: share with EPE > 3 px AND EPE > 5 % of |truth|
   double aaeDeg = 0;   ///< mean angle between (u,v,1) and (u_gt,v_gt,1) (Barron et al. 1994)
 };
+
+/// Density of an estimate on a pixel set (KITTI's "density"): the share of the set's pixels with
+/// a finite truth that have a finite estimate, count / (count + missing). NaN when there is no
+/// such pixel. Error statistics cover only the estimated pixels, so they are read with it: a
+/// missing estimate is reported as missing, never as a zero error.
+inline double estimateDensity(const FlowStats& s) {
+  const size_t judged = s.count + s.missing;
+  return judged == 0 ? std::numeric_limits<double>::quiet_NaN() : double(s.count) / double(judged);
+}
+
+/// Whether the set had pixels to judge but the estimate covered none of them: its statistics are
+/// NaN because the estimate is missing, not because the set is empty.
+inline bool estimateMissing(const FlowStats& s) { return s.count == 0 && s.missing > 0; }
 
 /// Pixels of the frame per mask class (docs/design.md §5 mask values), over the whole frame.
 struct MaskCounts {

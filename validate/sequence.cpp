@@ -211,7 +211,12 @@ class SequenceRunner {
     const std::string stem =
         fmt::format("{}/{:06d}-{:06d}", spec_.candidateDir, rec.baseFrame, rec.frame);
     for (const char* ext : {".exr", ".flo", ".png", ".npy", ".pfm"}) {
-      if (!std::filesystem::exists(stem + ext)) continue;
+      // status() with an error code: a symlink loop or an unreadable directory is the user's
+      // input problem (exit code 2, naming the file), not a raw filesystem exception.
+      std::error_code ec;
+      const auto status = std::filesystem::status(stem + ext, ec);
+      if (status.type() == std::filesystem::file_type::not_found) continue;
+      if (ec) throw InputError(stem + ext, "candidate", "cannot open: " + ec.message());
       const FlowField candidate = readFlowFile(stem + ext);
       if (candidate.width != gt_.width || candidate.height != gt_.height) {
         throw InputError(stem + ext, "size",
@@ -293,9 +298,12 @@ class SequenceRunner {
       if (rec.refreshed) continue;
       for (int c = 0; c < kComparisonCount; ++c) {
         if (c == kCandidate && !rec.hasCandidate) continue;
-        const double m = rec.metrics[size_t(c)].all.meanPx;
-        if (std::isfinite(m))
-          result_.maxMeanPx[size_t(c)] = std::max(result_.maxMeanPx[size_t(c)], m);
+        const FlowStats& all = rec.metrics[size_t(c)].all;
+        double& maxMean = result_.maxMeanPx[size_t(c)];
+        // A frame whose estimate is missing on every pixel has an unknown error, so the max
+        // over frames is unknown too (NaN), never lowered by it (docs/design.md §4).
+        if (estimateMissing(all)) maxMean = NAN;
+        if (std::isfinite(all.meanPx) && !std::isnan(maxMean)) maxMean = std::max(maxMean, all.meanPx);
       }
       const double measured = rec.metrics[kTotal].all.meanPx;
       result_.predictorErrorSamplePx = std::max(result_.predictorErrorSamplePx,

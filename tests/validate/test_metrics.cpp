@@ -352,3 +352,58 @@ TEST(Metrics, HoleFraction) {
 
 }  // namespace
 }  // namespace warpcheck
+
+// ---- missing estimates: density, never a lower error (issue 11 item 5) ------------------
+
+namespace warpcheck {
+namespace {
+
+// 4×2, every pixel Visible, truth (1, 0); the estimate is exact where given.
+Case densityCase() {
+  Case c(4, 2);
+  for (size_t i = 0; i < 8; ++i) c.set(i, 1, 0, 1, 0, PixelClass::Visible);
+  return c;
+}
+
+TEST(MetricsDensity, AllNaNEstimateHasDensityZeroAndUnknownError) {
+  Case c = densityCase();
+  for (size_t i = 0; i < 8; ++i) c.estimate.u[i] = kNaNf;
+  const FrameMetrics m = c.run();
+  EXPECT_EQ(m.all.count, 0u);
+  EXPECT_EQ(m.all.missing, 8u);
+  EXPECT_EQ(estimateDensity(m.all), 0.0);
+  EXPECT_TRUE(estimateMissing(m.all));
+  EXPECT_TRUE(std::isnan(m.all.meanPx));  // reported as missing, not as 0 px
+}
+
+TEST(MetricsDensity, HalfTheImageNaNHasDensityOneHalf) {
+  Case c = densityCase();
+  for (size_t i = 0; i < 4; ++i) c.estimate.v[i] = kNaNf;  // the top row
+  const FrameMetrics m = c.run();
+  EXPECT_EQ(estimateDensity(m.all), 0.5);
+  EXPECT_EQ(estimateDensity(m.noc), 0.5);
+  EXPECT_FALSE(estimateMissing(m.all));
+  EXPECT_EQ(m.all.meanPx, 0.0);  // over the estimated half only, read with its density
+}
+
+TEST(MetricsDensity, InfiniteEstimateAtVisiblePixelsCountsAsMissing) {
+  Case c = densityCase();
+  c.estimate.u[1] = kInf;
+  c.estimate.u[6] = -kInf;
+  c.estimate.v[7] = kInf;
+  const FrameMetrics m = c.run();
+  EXPECT_EQ(m.all.missing, 3u);
+  EXPECT_EQ(estimateDensity(m.all), 5.0 / 8.0);
+  EXPECT_EQ(m.all.maxPx, 0.0);
+}
+
+TEST(MetricsDensity, EmptySetHasNoDensityAndNoMissingEstimate) {
+  Case c = densityCase();
+  for (size_t i = 0; i < 8; ++i) c.truth.mask[i] = cls(PixelClass::Sky);
+  const FrameMetrics m = c.run();
+  EXPECT_TRUE(std::isnan(estimateDensity(m.all)));
+  EXPECT_FALSE(estimateMissing(m.all));
+}
+
+}  // namespace
+}  // namespace warpcheck

@@ -7,6 +7,7 @@
 #include <warpcheck/validate/report/results_writer.h>
 #include <warpcheck/validate/report/table3_columns.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -61,6 +62,7 @@ std::vector<std::string> csvHeader() {
                             "lf_incremental_s"}) {
     h.push_back(extra);
   }
+  for (std::string_view set : kSetNames) h.push_back(columnName("candidate", set, "density"));
   return h;
 }
 
@@ -88,26 +90,41 @@ void appendFrameRow(std::string& out, const SequenceResult& seq, const FrameReco
   for (double v : {r.groundTruthS, r.diS, r.diIncrementalS, r.lfS, r.lfIncrementalS}) {
     cells.push_back(roundTripText(v));
   }
+  const FrameMetrics& candidate = r.metrics[kCandidate];
+  for (const FlowStats* set : {&candidate.all, &candidate.noc}) {
+    cells.push_back(r.hasCandidate ? roundTripText(estimateDensity(*set)) : "");
+  }
   out += report::csvRow(cells);
 }
 
 nlohmann::json perFrameArrays(const SequenceResult& seq) {
+  // Every array has one entry per frame; a candidate's entries are null where it was not
+  // judged (no file for the pair, or a refresh frame). Without any candidate file its arrays
+  // are left out.
+  const bool anyCandidate = std::any_of(seq.frames.begin(), seq.frames.end(),
+                                        [](const FrameRecord& r) { return r.hasCandidate; });
   nlohmann::json a;
   for (const FrameRecord& r : seq.frames) {
     a["frame"].push_back(r.frame);
     a["base_frame"].push_back(r.baseFrame);
     a["refreshed"].push_back(r.refreshed);
     for (int c = 0; c < kComparisonCount; ++c) {
-      if (c == kCandidate && !r.hasCandidate) continue;
+      if (c == kCandidate && !anyCandidate) continue;
+      const bool judged = c != kCandidate || r.hasCandidate;
+      const auto entry = [judged](nlohmann::json v) { return judged ? v : nlohmann::json(); };
       const FrameMetrics& m = r.metrics[size_t(c)];
       for (const auto& [name, value] : frameColumns(kComparisonNames[c], m)) {
-        a[name].push_back(jnum(value));
+        a[name].push_back(entry(jnum(value)));
       }
       // Where the largest error is (pixel column i, row j; -1 for an empty set).
-      a[columnName(kComparisonNames[c], "all", "max_i")].push_back(m.all.maxI);
-      a[columnName(kComparisonNames[c], "all", "max_j")].push_back(m.all.maxJ);
-      a[columnName(kComparisonNames[c], "noc", "max_i")].push_back(m.noc.maxI);
-      a[columnName(kComparisonNames[c], "noc", "max_j")].push_back(m.noc.maxJ);
+      a[columnName(kComparisonNames[c], "all", "max_i")].push_back(entry(m.all.maxI));
+      a[columnName(kComparisonNames[c], "all", "max_j")].push_back(entry(m.all.maxJ));
+      a[columnName(kComparisonNames[c], "noc", "max_i")].push_back(entry(m.noc.maxI));
+      a[columnName(kComparisonNames[c], "noc", "max_j")].push_back(entry(m.noc.maxJ));
+      if (c == kCandidate) {
+        a[columnName("candidate", "all", "density")].push_back(entry(jnum(estimateDensity(m.all))));
+        a[columnName("candidate", "noc", "density")].push_back(entry(jnum(estimateDensity(m.noc))));
+      }
     }
     // Pixels per mask class of the ground truth (docs/design.md §5 classes).
     const MaskCounts& n = r.metrics[kTotal].counts;
