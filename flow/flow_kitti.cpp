@@ -10,6 +10,7 @@
 #include <warpcheck/flow/flow_formats.h>
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/library_stderr.h>
 
 namespace warpcheck {
 
@@ -25,8 +26,9 @@ uint16_t encodeKittiValue(float flow) {
 }
 }  // namespace
 
-FlowField readKittiPng(const std::string& path) {
-  fileSizeOf(path);
+namespace {
+
+FlowField readKittiPngUncaught(const std::string& path) {
   auto input = OIIO::ImageInput::open(path);
   if (!input) throw InputError(path, "PNG", "cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = input->spec();
@@ -57,6 +59,18 @@ FlowField readKittiPng(const std::string& path) {
     flow.v[k] = float((double(pixels[3 * k + 1]) - kKittiOffset) / kKittiScale);
   }
   return flow;
+}
+
+}  // namespace
+
+FlowField readKittiPng(const std::string& path) {
+  fileSizeOf(path);
+  LibraryStderr library;  // libpng prints its own line: fold it into the one error line
+  try {
+    return readKittiPngUncaught(path);
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.where(), withLibraryText(e.whatPart(), library.take()));
+  }
 }
 
 void writeKittiPng(const std::string& path, const FlowField& flow) {

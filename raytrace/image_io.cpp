@@ -10,6 +10,7 @@
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/camera.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/library_stderr.h>
 
 namespace warpcheck {
 
@@ -52,7 +53,9 @@ void writeImage16(const std::string& path, int width, int height, int channels,
   writeImage(path, width, height, channels, OIIO::TypeDesc::UINT16, pixels, OIIO::TypeDesc::UINT16);
 }
 
-ImageFloat readImageFloat(const std::string& path) {
+namespace {
+
+ImageFloat readImageFloatUncaught(const std::string& path) {
   auto in = OIIO::ImageInput::open(path);
   if (!in) throw InputError(path, "", fmt::format("cannot read image: {}", OIIO::geterror()));
   const OIIO::ImageSpec& spec = in->spec();
@@ -70,6 +73,17 @@ ImageFloat readImageFloat(const std::string& path) {
   }
   in->close();
   return image;
+}
+
+}  // namespace
+
+ImageFloat readImageFloat(const std::string& path) {
+  LibraryStderr library;  // libpng prints its own line: fold it into the one error line
+  try {
+    return readImageFloatUncaught(path);
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.where(), withLibraryText(e.whatPart(), library.take()));
+  }
 }
 
 uint8_t linearToSrgb8(float linear) {

@@ -2,6 +2,7 @@
 // candidate run reports through `report`; a kill -9 at any moment of `run`, `dataset` or
 // `report` leaves the previous complete output, the new complete one or none — never a mix —
 // and a rerun gives what an uninterrupted run gives; bad inputs exit 2 and leave nothing.
+#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -253,6 +254,28 @@ TEST_F(CliOutputsTest, CandidateSymlinkLoopIsAnInputErrorNamingTheFile) {
   for (const auto& e : fs::directory_iterator(dir_)) {
     EXPECT_NE(e.path().filename().string().rfind(".wc-", 0), 0u) << e.path();
   }
+}
+
+TEST_F(CliOutputsTest, TruncatedCandidatePngIsOneErrorLineWithoutLibpngsOwn) {
+  // A valid 16-bit KITTI PNG cut in half: libpng would print its own "libpng error:" line.
+  const std::string png = path("cand/000000-000001.png");
+  {
+    auto out = OIIO::ImageOutput::create(png);
+    ASSERT_TRUE(out);
+    const OIIO::ImageSpec spec(kW, kH, 3, OIIO::TypeDesc::UINT16);
+    ASSERT_TRUE(out->open(png, spec));
+    std::vector<uint16_t> pixels(size_t(3 * kW * kH), 32768);
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT16, pixels.data()));
+    out->close();
+  }
+  const std::string bytes = test::readText(png);
+  test::writeText(png, bytes.substr(0, bytes.size() / 2));
+  const RunResult r = run("run exp.json --out out");
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("warpcheck: error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("000000-000001.png"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(path("out")));
 }
 
 TEST_F(CliOutputsTest, ReportOnATruncatedWorstFrameLeavesNoPartialReport) {
