@@ -3,6 +3,7 @@
 // `report` leaves the previous complete output, the new complete one or none — never a mix —
 // and a rerun gives what an uninterrupted run gives; bad inputs exit 2 and leave nothing.
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -10,14 +11,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <fcntl.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -25,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli_runner.h"
 #include "test_files.h"
 
 extern char** environ;
@@ -39,10 +39,7 @@ constexpr int kW = 32, kH = 24;
 /// Kill points per command: spread evenly over an uninterrupted run's duration (and past it).
 constexpr int kKillPoints = 8;
 
-struct RunResult {
-  int exitCode = -1;
-  std::string err, out;
-};
+using test::RunResult;
 
 /// A relative file name → its bytes, for every regular file under `dir`, with the lines of
 /// CSV/JSON/HTML/Markdown files reduced by `normalise` (timings vary between runs).
@@ -122,8 +119,8 @@ class CliOutputsTest : public test::ScratchDirTest {
   /// A candidate flow as numpy float32 H×W×2 (docs/design.md §5), (u, v) from `uv(i, j)`.
   template <class Fn>
   void writeCandidate(const std::string& name, Fn uv) const {
-    std::string header = fmt::format(
-        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}, 2), }}", kH, kW);
+    std::string header =
+        fmt::format("{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}, 2), }}", kH, kW);
     header += std::string(63 - (10 + header.size()) % 64, ' ') + "\n";
     std::string bytes = "\x93NUMPY\x01";
     bytes += '\0';
@@ -139,18 +136,7 @@ class CliOutputsTest : public test::ScratchDirTest {
     write("cand/" + name, bytes);
   }
 
-  RunResult run(const std::string& args) const {
-    const std::string cmd = "cd '" + dir_.string() + "' && timeout 300 '" + WARPCHECK_EXE + "' " +
-                            args + " >'" + path("stdout.txt") + "' 2>'" + path("stderr.txt") + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.err = test::readText(path("stderr.txt"));
-    r.out = test::readText(path("stdout.txt"));
-    fs::remove(path("stdout.txt"));
-    fs::remove(path("stderr.txt"));
-    return r;
-  }
+  RunResult run(const std::string& args) const { return test::runWarpcheck(args, dir_, 300, dir_); }
 
   /// Starts `warpcheck args...` in the scratch directory, kills it with SIGKILL after `delay`
   /// (or lets it finish first), and returns whether it was killed.
@@ -212,8 +198,9 @@ TEST_F(CliOutputsTest, CandidateRunAndReportSucceedWithPerFrameArraysLinedUp) {
   // Frames 0 and 4 are refreshes; 3, 5 and 7 have no candidate file.
   writeCandidate("000000-000001.npy", [&](int, int) { return std::pair{nan, nan}; });
   writeCandidate("000000-000002.npy", [](int, int) { return std::pair{0.0, 0.0}; });
-  writeCandidate("000004-000006.npy",
-                 [&](int, int j) { return j < kH / 2 ? std::pair{inf, 0.0} : std::pair{0.0, 0.0}; });
+  writeCandidate("000004-000006.npy", [&](int, int j) {
+    return j < kH / 2 ? std::pair{inf, 0.0} : std::pair{0.0, 0.0};
+  });
   const RunResult r = run("run exp.json --out out --no-report");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(test::readText(path("out/results.json")));
@@ -327,8 +314,8 @@ TEST_F(CliOutputsTest, KillDuringDatasetLeavesOneCompleteDatasetAndARerunComplet
   const auto duration = Clock::now() - start;
   const Tree complete = readTree(path("reference"), true);
   ASSERT_NE(previous, complete);
-  killAtSeveralPoints({"dataset", scene, "path.json", "--out", "ds", "--refresh", "3"},
-                      path("ds"), duration, {previous, complete}, complete);
+  killAtSeveralPoints({"dataset", scene, "path.json", "--out", "ds", "--refresh", "3"}, path("ds"),
+                      duration, {previous, complete}, complete);
 }
 
 TEST_F(CliOutputsTest, KillDuringReportLeavesOneCompleteReportAndARerunCompletesIt) {

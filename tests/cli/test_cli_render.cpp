@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_runner.h"
 #include "test_files.h"
 
 namespace warpcheck {
@@ -22,13 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// Guards against a hung render: far above the ~1-5 s a small render takes on a loaded machine.
-constexpr const char* kTimeout = "timeout 300";
-
-struct RunResult {
-  int exitCode = -1;
-  std::string err, out;
-};
+using test::RunResult;
 
 class CliRenderTest : public test::ScratchDirTest {
  protected:
@@ -37,18 +32,7 @@ class CliRenderTest : public test::ScratchDirTest {
   static std::string readText(const std::string& file) { return test::readText(file); }
 
   /// Runs `warpcheck <args>` (arguments already shell-quoted where needed).
-  RunResult run(const std::string& args) const {
-    const std::string cmd = std::string(kTimeout) + " '" + WARPCHECK_EXE + "' " + args + " >'" +
-                            path("stdout.txt") + "' 2>'" + path("stderr.txt") + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.err = readText(path("stderr.txt"));
-    r.out = readText(path("stdout.txt"));
-    fs::remove(path("stdout.txt"));
-    fs::remove(path("stderr.txt"));
-    return r;
-  }
+  RunResult run(const std::string& args) const { return test::runWarpcheck(args, dir_); }
 
   /// Names of files in the test directory that an interrupted or failed render could have left:
   /// the outputs and any hidden temporary (".out.tmp-...").

@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_runner.h"
 #include "test_files.h"
 
 namespace warpcheck {
@@ -36,7 +37,6 @@ namespace {
 namespace fs = std::filesystem;
 
 /// Guards against a hung CLI: far above the second a tiny validation takes on a loaded machine.
-constexpr const char* kTimeout = "timeout 300";
 /// A float flow plus 0.25 px, minus the float truth, in double: exact up to one float rounding
 /// of the sum (|flow| < 64 px here, so ≤ 2^-18 px); the contract quoted to users is 1e-6 px.
 constexpr double kOffsetTolPx = 1e-6;
@@ -66,10 +66,7 @@ const char* kPathJson = R"({
 })";
 constexpr int kPairs = 5;
 
-struct RunResult {
-  int exitCode = -1;
-  std::string err, out;
-};
+using test::RunResult;
 
 /// pairs.csv as rows of column → cell.
 struct Csv {
@@ -145,18 +142,7 @@ class CliValidateTest : public test::ScratchDirTest {
   static std::string datasetDir() { return (*root_ / "ds").string(); }
   static DatasetIndex index() { return readDatasetIndex(datasetDir()); }
 
-  RunResult run(const std::string& args) const {
-    const std::string cmd = std::string(kTimeout) + " '" + WARPCHECK_EXE + "' " + args + " >'" +
-                            path("stdout.txt") + "' 2>'" + path("stderr.txt") + "'";
-    const int status = std::system(cmd.c_str());
-    RunResult r;
-    r.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.err = test::readText(path("stderr.txt"));
-    r.out = test::readText(path("stdout.txt"));
-    fs::remove(path("stdout.txt"));
-    fs::remove(path("stderr.txt"));
-    return r;
-  }
+  RunResult run(const std::string& args) const { return test::runWarpcheck(args, dir_); }
 
   /// `validate DATASET <args> --out OUT`.
   RunResult validate(const std::string& args, const std::string& out) const {
