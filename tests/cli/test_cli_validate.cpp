@@ -30,6 +30,7 @@
 
 #include "cli_runner.h"
 #include "test_files.h"
+#include "tiny_scene.h"
 
 namespace warpcheck {
 namespace {
@@ -46,24 +47,9 @@ constexpr double kOffsetTolPx = 1e-6;
 constexpr double kKittiTolPx = 1.4142135623730951 / 128.0 + 1e-6;
 constexpr float kOffsetU = 0.25f;
 
-/// A small hilly scene with a forest, as in tests/flow/test_dataset.cpp: occluded, out-of-frame
-/// and sky pixels in every pair.
-const char* kSceneJson = R"({
-  "name": "tiny-hills",
-  "terrain": {"type": "procedural", "seed": 7, "size_m": [1000, 1000], "cell_m": 10,
-              "amplitude_m": 60, "base_height_m": 100, "wavelength_m": 400, "octaves": 3},
-  "forest": {"coverage": 0.6, "mask_wavelength_m": 300, "spacing_m": 10, "density": 0.8,
-             "height_m": [8, 20], "max_slope_deg": 40}
-})";
-/// 64×48, 6 frames, refresh 3 → pairs (0,1) (0,2) (0,3) (3,4) (3,5); forward flight with yaw
-/// and roll so that every model has a non-zero error.
-const char* kPathJson = R"({
-  "name": "tiny-flight", "fps": 30, "frames": 6,
-  "camera": {"width": 64, "height": 48, "hfov_deg": 60},
-  "start": {"position_m": [500, 500], "altitude_agl_m": 25, "heading_deg": 30,
-            "pitch_deg": -3, "roll_deg": 0},
-  "ego_velocity": {"tz_kmh": 150, "ry_deg_s": 40, "rz_deg_s": 20}
-})";
+using test::kTinyPathJson;
+using test::kTinySceneJson;
+/// The tiny path's 6 frames with refresh 3: pairs (0,1) (0,2) (0,3) (3,4) (3,5).
 constexpr int kPairs = 5;
 
 using test::RunResult;
@@ -125,8 +111,8 @@ class CliValidateTest : public test::ScratchDirTest {
                          ("warpcheck_test_cli_validate_ds_" + std::to_string(::getpid())));
     fs::remove_all(*root_);
     fs::create_directories(*root_);
-    test::writeText(*root_ / "scene.json", kSceneJson);
-    test::writeText(*root_ / "path.json", kPathJson);
+    test::writeText(*root_ / "scene.json", kTinySceneJson);
+    test::writeText(*root_ / "path.json", kTinyPathJson);
     const Scene scene = Scene::load((*root_ / "scene.json").string());
     const CameraPath path =
         loadCameraPath((*root_ / "path.json").string(),

@@ -1,11 +1,23 @@
-// Dataset export (flow/dataset.h, docs/design.md §5 "Dataset directory", §8): a tiny dataset written
-// by exportDataset is read back through real files — the index against the path it came from,
-// every frame and flow file against a fresh computation of the same thing (bit-exact), the
+// Dataset export (flow/dataset.h, docs/design.md §5 "Dataset directory", §8): a tiny dataset
+// written by exportDataset is read back through real files — the index against the path it came
+// from, every frame and flow file against a fresh computation of the same thing (bit-exact), the
 // interop files against the EXR ground truth — and the index reader and the CLI reject bad
 // input with exit code 2 before writing anything.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <warpcheck/flow/camera_path.h>
+#include <warpcheck/flow/commanded_motion.h>
+#include <warpcheck/flow/dataset.h>
+#include <warpcheck/flow/depth_image_warp.h>
+#include <warpcheck/flow/flow_io.h>
+#include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/flow/linearized_flow.h>
+#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/renderer.h>
+#include <warpcheck/raytrace/scene.h>
 
 #include <algorithm>
 #include <bit>
@@ -20,18 +32,7 @@
 #include <vector>
 
 #include "test_files.h"
-#include <warpcheck/flow/camera_path.h>
-#include <warpcheck/flow/commanded_motion.h>
-#include <warpcheck/flow/dataset.h>
-#include <warpcheck/flow/depth_image_warp.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/flow/ground_truth.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/flow/linearized_flow.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include "tiny_scene.h"
 
 namespace warpcheck {
 namespace {
@@ -47,26 +48,8 @@ constexpr const char* kTimeout = "timeout 300";
 constexpr int kFrames = 6;
 constexpr int kRefresh = 3;
 
-/// A small hilly scene with a forest (1 km², 10 m cells) so that the pairs have occluded,
-/// out-of-frame and sky pixels; builds in well under a second.
-const char* kSceneJson = R"({
-  "name": "tiny-hills",
-  "terrain": {"type": "procedural", "seed": 7, "size_m": [1000, 1000], "cell_m": 10,
-              "amplitude_m": 60, "base_height_m": 100, "wavelength_m": 400, "octaves": 3},
-  "forest": {"coverage": 0.6, "mask_wavelength_m": 300, "spacing_m": 10, "density": 0.8,
-             "height_m": [8, 20], "max_slope_deg": 40}
-})";
-
-/// 64×48, 6 frames: forward flight with a yaw and a roll (so the depth-image warp's
-/// small-rotation error and the linearization error are both non-zero), low over the forest,
-/// looking slightly above the horizon so some pixels are sky.
-const char* kPathJson = R"({
-  "name": "tiny-flight", "fps": 30, "frames": 6,
-  "camera": {"width": 64, "height": 48, "hfov_deg": 60},
-  "start": {"position_m": [500, 500], "altitude_agl_m": 25, "heading_deg": 30,
-            "pitch_deg": -3, "roll_deg": 0},
-  "ego_velocity": {"tz_kmh": 150, "ry_deg_s": 40, "rz_deg_s": 20}
-})";
+using test::kTinyPathJson;
+using test::kTinySceneJson;
 
 using test::readText;
 using test::writeText;
@@ -130,8 +113,8 @@ class DatasetTest : public ::testing::Test {
     fs::create_directories(*root_);
     sceneFile_ = new std::string((*root_ / "scene.json").string());
     pathFile_ = new std::string((*root_ / "path.json").string());
-    writeText(*sceneFile_, kSceneJson);
-    writeText(*pathFile_, kPathJson);
+    writeText(*sceneFile_, kTinySceneJson);
+    writeText(*pathFile_, kTinyPathJson);
     scene_ = new Scene(Scene::load(*sceneFile_));
     path_ = new CameraPath(
         loadCameraPath(*pathFile_, [](double x, double y) { return scene_->terrainHeight(x, y); }));
