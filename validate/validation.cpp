@@ -55,17 +55,7 @@ PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pair
   requireSize(truthFile, truth.width, truth.height, dataset.intrinsics, "the ground truth");
   if (truth.mask.empty()) throw InputError(truthFile, "mask", "missing: the ground truth needs it");
 
-  WarpInput input;
-  input.pairIndex = pairIndex;
-  input.base = pair.base;
-  input.target = pair.target;
-  input.baseRgb = base.rgb;
-  input.baseDepth = base.depth;
-  input.intrinsics = dataset.intrinsics;
-  input.worldFromBase = dataset.frames[size_t(pair.base)].worldFromCamera;
-  input.worldFromTarget = dataset.frames[size_t(pair.target)].worldFromCamera;
-  input.p = pair.p;
-  WarpOutput result = warp.warp(input);
+  WarpOutput result = warp.warp(pairWarpInput(dataset, pairIndex, base));
   out.status = result.status;
   out.file = result.file;
   out.message = result.message;

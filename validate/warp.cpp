@@ -178,6 +178,21 @@ std::unique_ptr<Warp> makeCandidateDirWarp(const std::string& dir, const std::st
   return std::make_unique<CandidateDirWarp>(dir, exrModel);
 }
 
+WarpInput pairWarpInput(const DatasetIndex& dataset, int pairIndex, const Frame& base) {
+  const DatasetPair& pair = dataset.pairs[size_t(pairIndex)];
+  WarpInput input;
+  input.pairIndex = pairIndex;
+  input.base = pair.base;
+  input.target = pair.target;
+  input.baseRgb = base.rgb;
+  input.baseDepth = base.depth;
+  input.intrinsics = dataset.intrinsics;
+  input.worldFromBase = dataset.frames[size_t(pair.base)].worldFromCamera;
+  input.worldFromTarget = dataset.frames[size_t(pair.target)].worldFromCamera;
+  input.p = pair.p;
+  return input;
+}
+
 std::unique_ptr<Warp> makeModelWarp(const std::string& model) {
   if (std::find_if(std::begin(kWarpModelNames), std::end(kWarpModelNames),
                    [&](const char* n) { return model == n; }) == std::end(kWarpModelNames)) {

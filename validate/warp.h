@@ -6,6 +6,7 @@
 #include <warpcheck/flow/flow_field.h>
 #include <warpcheck/flow/motion.h>
 #include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/frame.h>
 
 #include <glm/glm.hpp>
 #include <memory>
@@ -26,6 +27,10 @@ struct WarpInput {
   glm::dmat4 worldFromBase{1.0}, worldFromTarget{1.0};
   Motion p;
 };
+
+/// The input of pair `pairIndex` of `dataset` whose base frame is `base` (the spans view
+/// `base`'s pixels, so it must outlive the input).
+WarpInput pairWarpInput(const DatasetIndex& dataset, int pairIndex, const Frame& base);
 
 /// Outcome of one pair. `ok` carries a flow field (target − source in pixels at the base pixel,
 /// NaN = no estimate); `missing` means the warp has nothing for the pair; `failed` means it tried

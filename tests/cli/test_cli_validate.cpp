@@ -205,17 +205,7 @@ TEST_F(CliValidateTest, ModelsEqualTheStoredChannelsBitForBit) {
     for (size_t i = 0; i < ds.pairs.size(); ++i) {
       const DatasetPair& pair = ds.pairs[i];
       const Frame base = readFrameExr(ds.pathOf(ds.frames[size_t(pair.base)].image));
-      WarpInput in;
-      in.pairIndex = int(i);
-      in.base = pair.base;
-      in.target = pair.target;
-      in.baseRgb = base.rgb;
-      in.baseDepth = base.depth;
-      in.intrinsics = ds.intrinsics;
-      in.worldFromBase = ds.frames[size_t(pair.base)].worldFromCamera;
-      in.worldFromTarget = ds.frames[size_t(pair.target)].worldFromCamera;
-      in.p = pair.p;
-      const WarpOutput got = warp->warp(in);
+      const WarpOutput got = warp->warp(pairWarpInput(ds, int(i), base));
       ASSERT_EQ(got.status, WarpStatus::kOk);
       EXPECT_TRUE(sameBits(got.flow, readFlowFile(ds.pathOf(pair.flow), model)))
           << pair.base << "-" << pair.target;
