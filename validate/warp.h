@@ -12,6 +12,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace warpcheck {
 
@@ -38,9 +39,21 @@ WarpInput pairWarpInput(const DatasetIndex& dataset, int pairIndex, const Frame&
 enum class WarpStatus { kOk, kMissing, kFailed };
 const char* warpStatusName(WarpStatus status);
 
+/// What a warp produces: a flow field (judged against the true flow) or a warped image (the base
+/// frame's colour warped to the target view, judged against the ray-traced target frame).
+enum class WarpProduct { kFlow, kImage };
+
+/// A warped image: linear-light RGB, `channels` = 3 or 4 floats per pixel, row-major from the top
+/// row. With 4 channels the fourth is alpha and alpha < 0.5 marks a hole (no colour).
+struct WarpedImage {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;
+};
+
 struct WarpOutput {
   WarpStatus status = WarpStatus::kMissing;
-  FlowField flow;
+  FlowField flow;     ///< when the warp's product() is kFlow
+  WarpedImage image;  ///< when the warp's product() is kImage
   std::string file;     ///< the file the flow came from, if any
   std::string message;  ///< why the pair is missing or failed
 };
@@ -52,6 +65,8 @@ class Warp {
   virtual std::string name() const = 0;
   /// One line saying what the warp is (results.json "candidate").
   virtual std::string description() const = 0;
+  /// Whether warp() fills `flow` or `image` (the same for every pair).
+  virtual WarpProduct product() const { return WarpProduct::kFlow; }
   /// Checks, before any pair is warped, what can be checked up front (e.g. a candidate directory
   /// holding two formats for one pair). Throws InputError.
   virtual void prepare(const DatasetIndex& dataset) { (void)dataset; }
