@@ -41,8 +41,28 @@ Frame readBaseFrame(const DatasetIndex& dataset, int base) {
   return frame;
 }
 
+/// Keeps the worst pair's fields while pairs finish in any order: the maximum over the total
+/// order (noc mean, then earlier dataset position) is the same for any scheduling.
+class WorstPairKeeper {
+ public:
+  void offer(int pairIndex, double nocMeanPx, const FlowField& truth, FlowField&& estimate) {
+    if (!std::isfinite(nocMeanPx)) return;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (worst_ && !isWorse(nocMeanPx, pairIndex, *worst_)) return;
+    worst_ = WorstPair{pairIndex, nocMeanPx, truth, std::move(estimate)};
+  }
+  std::optional<WorstPair> take() { return std::move(worst_); }
+
+ private:
+  static bool isWorse(double value, int pairIndex, const WorstPair& than) {
+    return value > than.nocMeanPx || (value == than.nocMeanPx && pairIndex < than.pairIndex);
+  }
+  std::mutex mutex_;
+  std::optional<WorstPair> worst_;
+};
+
 PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pairIndex,
-                         const Frame& base) {
+                         const Frame& base, WorstPairKeeper& worst) {
   const DatasetPair& pair = dataset.pairs[size_t(pairIndex)];
   PairValidation out;
   out.base = pair.base;
@@ -69,6 +89,7 @@ PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pair
   out.metrics = compareFlows(truth, flow, base.depth);
   out.densityAll = density(out.metrics.all);
   out.densityNoc = density(out.metrics.noc);
+  worst.offer(pairIndex, out.metrics.noc.meanPx, truth, std::move(result.flow));
   return out;
 }
 
@@ -97,6 +118,7 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
   }
   std::mutex progressMutex;
   int done = 0;
+  WorstPairKeeper worst;
   const Warp& constWarp = warp;
   tbb::parallel_for(size_t(0), groups.size(), [&](size_t g) {
     const std::vector<int>& members = groups[g].second;
@@ -110,7 +132,7 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
     tbb::parallel_for(size_t(0), members.size(), [&](size_t m) {
       const int i = members[m];
       try {
-        slots[size_t(i)] = judgePair(dataset, constWarp, i, base);
+        slots[size_t(i)] = judgePair(dataset, constWarp, i, base, worst);
       } catch (...) {
         errors[size_t(i)] = std::current_exception();
       }
@@ -131,7 +153,42 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
     result.failed += slot->status == WarpStatus::kFailed;
     result.pairs.push_back(std::move(*slot));
   }
+  result.worst = worst.take();
   return result;
+}
+
+std::vector<SequenceSummary> sequenceSummaries(const ValidationResult& result) {
+  std::vector<SequenceSummary> out;
+  std::vector<int> finiteNoc;
+  for (const PairValidation& pair : result.pairs) {
+    auto it = std::find_if(out.begin(), out.end(),
+                           [&](const SequenceSummary& s) { return s.base == pair.base; });
+    if (it == out.end()) {
+      it = out.insert(out.end(), SequenceSummary{});
+      it->base = pair.base;
+      finiteNoc.push_back(0);
+    }
+    SequenceSummary& s = *it;
+    ++s.pairs;
+    s.missing += pair.status == WarpStatus::kMissing;
+    s.failed += pair.status == WarpStatus::kFailed;
+    if (pair.status != WarpStatus::kOk) continue;
+    ++s.ok;
+    const double noc = pair.metrics.noc.meanPx, all = pair.metrics.all.meanPx;
+    if (std::isfinite(all) && !(all <= s.allMeanPxMax)) s.allMeanPxMax = all;
+    if (!std::isfinite(noc)) continue;
+    int& n = finiteNoc[size_t(it - out.begin())];
+    s.nocMeanPxMean = n == 0 ? noc : s.nocMeanPxMean + noc;
+    ++n;
+    if (!(noc <= s.nocMeanPxMax)) {
+      s.nocMeanPxMax = noc;
+      s.worstTarget = pair.target;
+    }
+  }
+  for (size_t i = 0; i < out.size(); ++i) {
+    if (finiteNoc[i] > 0) out[i].nocMeanPxMean /= finiteNoc[i];
+  }
+  return out;
 }
 
 std::vector<std::string> gateStatNames() {

@@ -7,8 +7,10 @@
 #include <warpcheck/validate/metrics.h>
 #include <warpcheck/validate/warp.h>
 
+#include <cmath>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,12 +29,35 @@ struct PairValidation {
   double densityAll = 0, densityNoc = 0;
 };
 
+/// The fields of the worst judged pair, kept for the report's heatmap and flow images: the ok
+/// pair with the largest finite noc mean endpoint error (ties: the first in dataset order, so
+/// the choice does not depend on scheduling).
+struct WorstPair {
+  int pairIndex = -1;
+  double nocMeanPx = 0;
+  FlowField truth, estimate;
+};
+
 struct ValidationResult {
   std::string dataset;  ///< the dataset directory
   std::string candidateName, candidateDescription;
   std::vector<PairValidation> pairs;  ///< dataset order
   int ok = 0, missing = 0, failed = 0;
+  std::optional<WorstPair> worst;  ///< empty when no ok pair has a finite noc mean
 };
+
+/// One refresh interval of the dataset: a base frame and the pairs warped from it (docs/design.md
+/// §4), summarised over its ok pairs by the noc and all mean endpoint errors.
+struct SequenceSummary {
+  int base = 0;
+  int pairs = 0, ok = 0, missing = 0, failed = 0;
+  double nocMeanPxMean = NAN, nocMeanPxMax = NAN, allMeanPxMax = NAN;
+  int worstTarget = -1;  ///< target of the largest noc mean (first on ties); -1 when none
+};
+
+/// The summaries of `result`, one per base frame in order of first appearance. NaN statistics
+/// (no ok pair with a finite value) stay NaN.
+std::vector<SequenceSummary> sequenceSummaries(const ValidationResult& result);
 
 /// Warps and judges every pair of `dataset`, in parallel over pairs (TBB); the result does not
 /// depend on the thread count. Calls `warp.prepare(dataset)` first. Throws InputError for a

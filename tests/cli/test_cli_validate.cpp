@@ -398,5 +398,109 @@ TEST_F(CliValidateTest, UsageErrorsAreExitTwo) {
   EXPECT_EQ(run("validate '" + datasetDir() + "' --model di --exr-model di").exitCode, 2);
 }
 
+TEST_F(CliValidateTest, ReportNamesTheWorstPairAndSummarisesEverySequence) {
+  // Truth + 0.25 px everywhere except pair (3,5) at + 1 px, and pair (0,2) missing: the worst
+  // pair, the per-sequence maxima and the not-judged table are known in closed form.
+  const fs::path cdir = dir_ / "cand";
+  writeOffsetCandidates(cdir, ".flo", kOffsetU, 0.0f);
+  const fs::path worse = dir_ / "worse";
+  writeOffsetCandidates(worse, ".flo", 1.0f, 0.0f);
+  fs::copy_file(worse / "000003-000005.flo", cdir / "000003-000005.flo",
+                fs::copy_options::overwrite_existing);
+  fs::remove(cdir / "000000-000002.flo");
+  const RunResult r = validate("--candidate '" + cdir.string() + "'", path("out"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.out.find(path("out") + "/report/index.html"), std::string::npos) << r.out;
+
+  const nlohmann::json j = nlohmann::json::parse(test::readText(path("out/results.json")));
+  const nlohmann::json& seqs = j.at("sequences");
+  ASSERT_EQ(seqs.size(), 2u);
+  EXPECT_EQ(seqs[0].at("base"), 0);
+  EXPECT_EQ(seqs[0].at("pairs"), 3);
+  EXPECT_EQ(seqs[0].at("ok"), 2);
+  EXPECT_EQ(seqs[0].at("missing"), 1);
+  EXPECT_NEAR(seqs[0].at("noc_mean_px_max").get<double>(), 0.25, kOffsetTolPx);
+  EXPECT_EQ(seqs[1].at("base"), 3);
+  EXPECT_EQ(seqs[1].at("worst_target"), 5);
+  EXPECT_NEAR(seqs[1].at("noc_mean_px_max").get<double>(), 1.0, kOffsetTolPx);
+  EXPECT_NEAR(seqs[1].at("noc_mean_px_mean").get<double>(), 0.625, kOffsetTolPx);
+
+  const std::string html = test::readText(path("out/report/index.html"));
+  EXPECT_NE(html.find("Pair 000003-000005 (offset 2) has the largest noc mean endpoint error"),
+            std::string::npos);
+  EXPECT_NE(html.find("<td>000000-000002</td><td>missing</td>"), std::string::npos);
+  // Charts: the offset plot, and one per DOF that moves (the tiny path has Tz, Ωy, Ωz; the
+  // poses' small cross terms move the others too, so only count what must be there).
+  EXPECT_NE(html.find("Error against the frame offset"), std::string::npos);
+  EXPECT_NE(html.find("Error against |Tz|"), std::string::npos);
+  EXPECT_EQ(std::count(html.begin(), html.end(), '\n') > 10, true);
+  for (const char* png : {"worst_error.png", "worst_flow_candidate.png", "worst_flow_truth.png",
+                          "colour_wheel.png"}) {
+    EXPECT_GT(fs::file_size(path("out/report/images/") + png), 100u) << png;
+  }
+  // Every pair's noc mean appears as a point of the |Tz| chart: 4 judged pairs.
+  const size_t tz = html.find("Error against |Tz|");
+  const size_t tzEnd = html.find("</svg>", tz);
+  size_t points = 0;
+  for (size_t at = html.find("class=\"pair-point\"", tz); at < tzEnd;
+       at = html.find("class=\"pair-point\"", at + 1)) {
+    ++points;
+  }
+  EXPECT_EQ(points, 4u);
+
+  const RunResult bare = validate("--candidate '" + cdir.string() + "' --no-report", path("bare"));
+  ASSERT_EQ(bare.exitCode, 0) << bare.err;
+  EXPECT_FALSE(fs::exists(path("bare/report")));
+  EXPECT_EQ(test::readText(path("bare/pairs.csv")), test::readText(path("out/pairs.csv")));
+}
+
+TEST_F(CliValidateTest, AnOutOfForeignFilesIsRefusedBeforeAnyPairIsJudged) {
+  fs::create_directories(path("mine"));
+  test::writeText(path("mine/notes.txt"), "keep me");
+  const RunResult r = validate("--model di", path("mine"));
+  EXPECT_EQ(r.exitCode, 2) << r.err;
+  EXPECT_NE(r.err.find("notes.txt"), std::string::npos) << r.err;
+  EXPECT_EQ(test::readText(path("mine/notes.txt")), "keep me");
+  // A second validation into an OUT of a first one replaces it as a whole.
+  ASSERT_EQ(validate("--model di", path("again")).exitCode, 0);
+  ASSERT_EQ(validate("--model lf --no-report", path("again")).exitCode, 0);
+  EXPECT_FALSE(fs::exists(path("again/report")));
+  EXPECT_NE(test::readText(path("again/results.json")).find("\"model-lf\""), std::string::npos);
+}
+
+TEST_F(CliValidateTest, ModelDiAgreesBitForBitWithTheSmallRotationColumnsOfARun) {
+  // `warpcheck run` on the dataset's scene and path, open loop every 3 frames like the
+  // dataset: its small_rotation comparison (ground truth vs depth-image warp) of frame k warped
+  // from base b is the pair (b, k) of `validate --model di`, cell for cell.
+  test::writeText(*root_ / "exp.json", R"({"name": "agree", "scene": "scene.json",
+    "occlusion": true, "image_metrics": false, "timing_repeats": 1,
+    "search_longest_interval": false,
+    "sequences": [{"name": "tiny", "path": "path.json",
+                   "refresh": {"policy": "open", "interval": 3}}]})");
+  const RunResult runResult =
+      run("run '" + (*root_ / "exp.json").string() + "' --no-report --out '" + path("run") + "'");
+  ASSERT_EQ(runResult.exitCode, 0) << runResult.err;
+  ASSERT_EQ(validate("--model di --no-report", path("di")).exitCode, 0);
+  const Csv frames = parseCsv(test::readText(path("run/frames.csv")));
+  const Csv pairs = parseCsv(test::readText(path("di/pairs.csv")));
+  int compared = 0;
+  for (const auto& pair : pairs.rows) {
+    for (const auto& frame : frames.rows) {
+      if (frame.at("frame") != pair.at("target") || frame.at("base_frame") != pair.at("base"))
+        continue;
+      ++compared;
+      for (std::string_view set : kSetNames) {
+        for (std::string_view stat : kStatNames) {
+          const std::string name = fmt::format("{}_{}", set, stat);
+          EXPECT_EQ(frame.at("small_rotation_" + name), pair.at("candidate_" + name))
+              << pair.at("base") << "-" << pair.at("target") << " " << name;
+        }
+      }
+    }
+  }
+  // Pair (0, 3) is a refresh in the run (frame 3 is ray traced), so 4 of the 5 pairs compare.
+  EXPECT_EQ(compared, 4);
+}
+
 }  // namespace
 }  // namespace warpcheck

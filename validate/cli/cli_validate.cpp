@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/staged_directory.h>
 #include <warpcheck/validate/report/validation_writer.h>
 #include <warpcheck/validate/validation.h>
 #include <warpcheck/validate/warp.h>
@@ -49,6 +50,8 @@ void runValidate(const ValidateArgs& args) {
   const std::string out =
       args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
   checkValidationOut(out);
+  // Made before the work so that an OUT of foreign files is refused before any pair is judged.
+  StagedDirectory staged(out, "--out", validationEntries());
 
   ProgressLine progress(fmt::format("validate [{}]", warp->name()));
   const ValidationResult result = validateDataset(dataset, *warp, [&progress](int done, int total) {
@@ -57,9 +60,12 @@ void runValidate(const ValidateArgs& args) {
   });
   progress.finish();
   const GateVerdict verdict = checkGates(result, gates);
-  writeValidation(out, result, gates, verdict);
+  writeValidationFiles(staged.path(), result, gates, verdict,
+                       args.noReport ? ValidationReport::kNo : ValidationReport::kYes);
+  staged.commit();
   cli::reportOutput(out + "/pairs.csv");
   cli::reportOutput(out + "/results.json");
+  if (!args.noReport) cli::reportOutput(out + "/report/index.html");
 
   double worstNoc = -1;
   for (const PairValidation& p : result.pairs) {
@@ -94,7 +100,8 @@ void addValidateCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "validate",
       "Judge a warp on every pair of a dataset (written by `warpcheck dataset`) against the "
-      "exact ground truth; writes OUT/pairs.csv and OUT/results.json. Exit 1 when a "
+      "exact ground truth; writes OUT/pairs.csv, OUT/results.json and the HTML report "
+      "OUT/report/index.html. Exit 1 when a "
       "--fail-above/--fail-below bound is crossed (or, with --require-all, a pair is missing "
       "or failed)");
   cmd->add_option("dataset", args->dataset, "Dataset directory (holds dataset.json)")->required();
@@ -124,7 +131,7 @@ void addValidateCommand(CLI::App& app) {
       "--require-all", args->requireAll,
       "Exit 1 if any pair is missing or failed (otherwise they are reported and counted)");
   cmd->add_flag("--no-report", args->noReport,
-                "Write only pairs.csv and results.json (no HTML report)");
+                "Write only pairs.csv and results.json (no OUT/report/)");
   cmd->callback([args] { runValidate(*args); });
 }
 

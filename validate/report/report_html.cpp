@@ -7,7 +7,7 @@ namespace warpcheck::report {
 
 namespace {
 
-constexpr const char* kCss = R"(
+constexpr const char* kCssText = R"(
 body { font-family: "DejaVu Sans", Arial, Helvetica, sans-serif; margin: 20px auto; max-width: 1180px; color: #111; line-height: 1.4; padding: 0 12px; }
 h1 { font-size: 24px; margin-bottom: 4px; }
 h2 { font-size: 20px; border-bottom: 2px solid #0072B2; padding-bottom: 2px; margin-top: 32px; }
@@ -30,6 +30,12 @@ p.facts { font-size: 13px; }
 pre { background: #f6f6f6; padding: 8px; font-size: 12px; overflow-x: auto; white-space: pre-wrap; }
 nav a { margin-right: 10px; }
 )";
+
+}  // namespace
+
+const char* reportCss() { return kCssText; }
+
+namespace {
 
 std::string metadataTable(const ResultsData& r, const std::string& resultsDir) {
   std::string h = "<table class=\"meta\">\n";
@@ -217,7 +223,7 @@ std::string indexHtml(const ResultsData& r, const std::string& resultsDir,
   h += fmt::format(
       "<head>\n<meta charset=\"utf-8\"/>\n<title>warpcheck report: {}</title>\n"
       "<style>{}</style>\n</head>\n<body>\n",
-      esc(name), kCss);
+      esc(name), reportCss());
   h += fmt::format("<h1>warpcheck report: {}</h1>\n", esc(name));
   h += "<nav>Sequences: ";
   for (const SequenceOutput& o : outs) {

@@ -48,6 +48,9 @@ struct DofCharts {
 
 inline std::string esc(std::string_view s) { return svg::escapeXml(s); }
 
+/// The report's style sheet, shared by the run report and the validation report.
+const char* reportCss();
+
 /// "open loop: refresh every N frames" or the closed-loop rule, for captions and facts.
 std::string refreshText(const SequenceData& s);
 

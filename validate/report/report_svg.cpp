@@ -291,7 +291,13 @@ std::string renderLinePlot(const LinePlot& plot) {
   if (plot.yFromZero) y0 = std::min(y0, 0.0);
   if (y1 <= y0) y1 = y0 + 1;
   const Ticks yt = niceTicks(y0, y1, 6);
-  Ticks xt = niceTicks(x0, x1, 9);
+  Ticks xt = niceTicks(x0, x1, plot.xTickTarget);
+  if (xt.step < plot.minXStep) {
+    xt.step = plot.minXStep;
+    xt.values.clear();
+    for (double v = std::ceil(x0 / xt.step) * xt.step; v <= x1 + 1e-9; v += xt.step)
+      xt.values.push_back(v);
+  }
   std::erase_if(xt.values, [&](double v) { return v < x0 - 1e-9 || v > x1 + 1e-9; });
   const Scale sx{x0, x1, f.left, f.right};
   const Scale sy{yt.lo, yt.hi, f.bottom, f.top};
@@ -314,9 +320,9 @@ std::string renderLinePlot(const LinePlot& plot) {
       const double y = std::isfinite(m.y[i]) ? m.y[i] : yt.lo;
       out += fmt::format(
           "<polygon class=\"{}\" data-frame=\"{}\" points=\"{}\" fill=\"{}\" stroke=\"#000000\" "
-          "stroke-width=\"0.6\"><title>{} at frame {}</title></polygon>\n",
+          "stroke-width=\"0.6\"><title>{} at {} {}</title></polygon>\n",
           escapeXml(m.cssClass), m.x[i], starPoints(sx(m.x[i]), sy(y), 6.5), m.colour,
-          escapeXml(m.label), m.x[i]);
+          escapeXml(m.label), escapeXml(m.xName), m.x[i]);
     }
   }
   out += "</svg>";

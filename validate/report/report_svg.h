@@ -64,6 +64,7 @@ struct Markers {
   std::string cssClass = "refresh-marker";
   std::vector<double> x, y;
   std::string colour = okabe_ito::kVermillion;
+  std::string xName = "frame";  ///< the tooltip reads "<label> at <xName> <x>"
 };
 
 /// A horizontal reference line (e.g. the closed-loop threshold).
@@ -81,6 +82,8 @@ struct LinePlot {
   std::vector<ReferenceLine> references;
   int width = 760, height = 380;
   bool yFromZero = true;  ///< errors are non-negative: start the y axis at 0
+  double minXStep = 0;    ///< smallest x tick step (1 for frame numbers and offsets)
+  int xTickTarget = 9;    ///< about this many x ticks (fewer on narrow plots)
 };
 /// The plot as an `<svg>` element (no XML declaration, so it can be inlined).
 std::string renderLinePlot(const LinePlot& plot);

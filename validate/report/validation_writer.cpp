@@ -1,10 +1,11 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <unistd.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/frame.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/staged_directory.h>
+#include <warpcheck/validate/report/validation_report.h>
 #include <warpcheck/validate/report/validation_writer.h>
 
 #include <cmath>
@@ -103,6 +104,21 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
   summary["stats"] = std::move(stats);
   j["summary"] = std::move(summary);
 
+  nlohmann::ordered_json sequences = nlohmann::ordered_json::array();
+  for (const SequenceSummary& seq : sequenceSummaries(result)) {
+    sequences.push_back({{"base", seq.base},
+                         {"pairs", seq.pairs},
+                         {"ok", seq.ok},
+                         {"missing", seq.missing},
+                         {"failed", seq.failed},
+                         {"noc_mean_px_mean", jnum(seq.nocMeanPxMean)},
+                         {"noc_mean_px_max", jnum(seq.nocMeanPxMax)},
+                         {"worst_target", seq.worstTarget < 0 ? nlohmann::ordered_json()
+                                                              : nlohmann::ordered_json(seq.worstTarget)},
+                         {"all_mean_px_max", jnum(seq.allMeanPxMax)}});
+  }
+  j["sequences"] = std::move(sequences);
+
   nlohmann::ordered_json gateList = nlohmann::ordered_json::array();
   for (const Gate& g : gates) {
     gateList.push_back(
@@ -141,43 +157,25 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
 
 void checkValidationOut(const std::string& outDir) { checkDatasetDirectory(outDir); }
 
+std::vector<std::string> validationEntries() { return {"pairs.csv", "results.json", "report"}; }
+
+void writeValidationFiles(const std::string& dir, const ValidationResult& result,
+                          const std::vector<Gate>& gates, const GateVerdict& verdict,
+                          ValidationReport report) {
+  writeFileAtomically(dir + "/pairs.csv", validationCsv(result));
+  writeFileAtomically(dir + "/results.json", validationJson(result, gates, verdict));
+  if (report == ValidationReport::kNo) return;
+  const std::string reportDir = dir + "/report";
+  fs::create_directories(reportDir);
+  report::writeValidationReport(reportDir, result, gates, verdict);
+}
+
 void writeValidation(const std::string& outDir, const ValidationResult& result,
-                     const std::vector<Gate>& gates, const GateVerdict& verdict) {
-  const std::string csv = validationCsv(result);
-  const std::string json = validationJson(result, gates, verdict);
-  fs::path out = fs::absolute(outDir).lexically_normal();
-  if (out.filename().empty()) out = out.parent_path();
-  const fs::path parent = out.parent_path();
-  const std::string tag = fmt::format("{}-{}", out.filename().string(), ::getpid());
-  const fs::path staging = parent / fmt::format(".{}.staging", tag);
-  const fs::path old = parent / fmt::format(".{}.old", tag);
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) {
-    throw InputError(outDir, "--out",
-                     fmt::format("cannot create {} ({})", parent.string(), ec.message()));
-  }
-  fs::remove_all(staging, ec);
-  fs::create_directory(staging, ec);
-  if (ec) {
-    throw InputError(outDir, "--out",
-                     fmt::format("cannot create {} ({})", staging.string(), ec.message()));
-  }
-  try {
-    writeFileAtomically((staging / "pairs.csv").string(), csv);
-    writeFileAtomically((staging / "results.json").string(), json);
-    // Replace an earlier OUT as a whole: move it aside, move the staging directory in, drop it.
-    if (fs::exists(out)) fs::rename(out, old);
-    fs::rename(staging, out);
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(staging, ec);
-    if (!fs::exists(out) && fs::exists(old)) fs::rename(old, out, ec);
-    throw RuntimeFailure(fmt::format("{}: cannot write the validation ({})", outDir, e.what()));
-  } catch (...) {
-    fs::remove_all(staging, ec);
-    throw;
-  }
-  fs::remove_all(old, ec);
+                     const std::vector<Gate>& gates, const GateVerdict& verdict,
+                     ValidationReport report) {
+  StagedDirectory staged(outDir, "--out", validationEntries());
+  writeValidationFiles(staged.path(), result, gates, verdict, report);
+  staged.commit();
 }
 
 }  // namespace warpcheck

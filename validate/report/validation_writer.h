@@ -32,9 +32,24 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
 /// writable nearest ancestor); InputError naming "--out" otherwise.
 void checkValidationOut(const std::string& outDir);
 
-/// Writes pairs.csv and results.json into `outDir` (created with its parents), replacing an
-/// earlier OUT as a whole. On failure nothing partial is left under OUT.
+/// Whether the HTML report (OUT/report/, validation_report.h) is written beside the data.
+enum class ValidationReport : bool { kNo, kYes };
+
+/// The entries a validation writes into OUT (pairs.csv, results.json, report): an existing OUT
+/// holding anything else is refused (raytrace/staged_directory.h).
+std::vector<std::string> validationEntries();
+
+/// Writes pairs.csv, results.json and (with kYes) report/ into the existing directory `dir`
+/// (the staging directory of OUT).
+void writeValidationFiles(const std::string& dir, const ValidationResult& result,
+                          const std::vector<Gate>& gates, const GateVerdict& verdict,
+                          ValidationReport report);
+
+/// Writes the validation into `outDir` (created with its parents), replacing an earlier OUT as
+/// a whole through a staging directory (raytrace/staged_directory.h). On failure nothing
+/// partial is left under OUT.
 void writeValidation(const std::string& outDir, const ValidationResult& result,
-                     const std::vector<Gate>& gates, const GateVerdict& verdict);
+                     const std::vector<Gate>& gates, const GateVerdict& verdict,
+                     ValidationReport report = ValidationReport::kYes);
 
 }  // namespace warpcheck
