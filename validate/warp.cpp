@@ -68,6 +68,7 @@ class CandidateDirWarp : public Warp {
   /// (case-insensitive); a second one is an InputError naming both.
   void prepare(const DatasetIndex& dataset) override {
     (void)dataset;
+    files_.clear();  // a Warp may judge several datasets, or one twice
     std::error_code ec;
     std::vector<std::string> names;
     for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {

@@ -502,5 +502,17 @@ TEST_F(CliValidateTest, ModelDiAgreesBitForBitWithTheSmallRotationColumnsOfARun)
   EXPECT_EQ(compared, 4);
 }
 
+TEST_F(CliValidateTest, OneWarpJudgesADatasetTwiceWithTheSameResult) {
+  // prepare() runs at every validateDataset: the second scan must not see the first's files as
+  // duplicates.
+  const fs::path cdir = dir_ / "cand";
+  writeOffsetCandidates(cdir, ".flo", kOffsetU, 0.0f);
+  const std::unique_ptr<Warp> warp = makeCandidateDirWarp(cdir.string(), "");
+  const ValidationResult first = validateDataset(index(), *warp);
+  const ValidationResult second = validateDataset(index(), *warp);
+  EXPECT_EQ(first.ok, kPairs);
+  EXPECT_EQ(validationCsv(first), validationCsv(second));
+}
+
 }  // namespace
 }  // namespace warpcheck
