@@ -74,6 +74,11 @@ ImageFloat readImageFloatUncaught(const std::string& path) {
     throw InputError(path, "", fmt::format("corrupt or truncated image: {}", in->geterror()));
   }
   in->close();
+  image.colorSpace = spec.get_string_attribute("oiio:ColorSpace");
+  image.gamma = spec.get_float_attribute("oiio:Gamma", 0.0f);
+  image.channelNames = spec.channelnames;
+  image.alphaChannel = spec.alpha_channel;
+  image.integerSamples = !spec.format.is_floating_point();
   return image;
 }
 

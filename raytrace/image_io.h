@@ -23,6 +23,15 @@ void writeImage16(const std::string& path, int width, int height, int channels,
 struct ImageFloat {
   int width = 0, height = 0, channels = 0;
   std::vector<float> pixels;  ///< interleaved as above
+  /// What the file says about its samples (for readers that convert to linear light):
+  /// OpenImageIO's "oiio:ColorSpace" ("sRGB", "Linear", "GammaCorrected", …; "" when the file
+  /// says nothing) and "oiio:Gamma" (0 when absent), the channel names, the alpha channel
+  /// (-1 when none) and whether the file stores integer samples (normalised as above).
+  std::string colorSpace;
+  float gamma = 0;
+  std::vector<std::string> channelNames;
+  int alphaChannel = -1;
+  bool integerSamples = false;
 };
 
 /// Reads the first subimage of any OpenImageIO format. Unreadable, truncated or corrupt files

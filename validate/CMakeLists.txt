@@ -3,11 +3,13 @@
 warpcheck_library(validate HEADER_DIR validate
   HEADERS
     experiment.h experiment_runner.h gain.h metrics.h refresh_predictor.h run_metadata.h
-    sequence.h validation.h warp.h
+    sequence.h validation.h warp.h image_metrics.h image_warp.h covisibility.h
   SOURCES
     experiment.cpp experiment_runner.cpp gain.cpp metrics.cpp refresh_predictor.cpp
-    run_metadata.cpp sequence.cpp validation.cpp warp.cpp
-  PUBLIC warpcheck::flow)
+    run_metadata.cpp sequence.cpp validation.cpp warp.cpp image_metrics.cpp image_warp.cpp
+    covisibility.cpp
+  PUBLIC warpcheck::flow
+  PRIVATE OpenImageIO::OpenImageIO)
 target_compile_definitions(warpcheck_validate PRIVATE
   WARPCHECK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
   WARPCHECK_INSTALLED_SCENES_DIR="${CMAKE_INSTALL_FULL_DATADIR}/warpcheck/scenes")

@@ -5,11 +5,14 @@
 #include <warpcheck/raytrace/exr_io.h>
 #include <warpcheck/raytrace/frame.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/validate/covisibility.h>
 #include <warpcheck/validate/validation.h>
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <filesystem>
 #include <mutex>
 #include <optional>
 
@@ -72,15 +75,97 @@ PairValidation judgePair(const DatasetIndex& dataset, const Warp& warp, int pair
   return out;
 }
 
+Camera datasetCamera(const DatasetIndex& dataset, int frame) {
+  return Camera{dataset.intrinsics, dataset.frames[size_t(frame)].worldFromCamera};
+}
+
+/// Judges one pair of an image warp: its image against the target frame's colour, split by
+/// what the base camera sees of the target's surface points (covisibility.h).
+PairValidation judgeImagePair(const DatasetIndex& dataset, const Warp& warp, int pairIndex,
+                              const Frame& base, const Scene& scene) {
+  const DatasetPair& pair = dataset.pairs[size_t(pairIndex)];
+  PairValidation out;
+  out.base = pair.base;
+  out.target = pair.target;
+  out.p = pair.p;
+
+  const std::string targetFile = dataset.pathOf(dataset.frames[size_t(pair.target)].image);
+  const Frame target = readFrameExr(targetFile);
+  requireSize(targetFile, target.width, target.height, dataset.intrinsics, "the target frame");
+  if (target.rgb.empty()) {
+    throw InputError(targetFile, "R, G, B",
+                     "missing: image validation compares with the target frame's colour (export "
+                     "the dataset with shading)");
+  }
+
+  WarpOutput result = warp.warp(pairWarpInput(dataset, pairIndex, base));
+  out.status = result.status;
+  out.file = result.file;
+  out.message = result.message;
+  if (result.status != WarpStatus::kOk) return out;
+  const WarpedImage& image = result.image;
+  if (image.width != target.width || image.height != target.height) {
+    throw InputError(result.file.empty() ? warp.name() : result.file, "size",
+                     fmt::format("{}x{} does not match the dataset's {}x{}", image.width,
+                                 image.height, target.width, target.height));
+  }
+  const std::vector<uint8_t> covisible =
+      covisibleFromBase(scene, datasetCamera(dataset, pair.base),
+                        datasetCamera(dataset, pair.target), target.depth, base.depth);
+  out.image = compareImages(image, target.rgb, covisible);
+  return out;
+}
+
+/// The scene of an image validation, checked against the name and seed dataset.json records
+/// (a different scene would give a wrong covisible split without any error).
+std::optional<Scene> loadValidationScene(const DatasetIndex& dataset, const Warp& warp,
+                                         const ValidationOptions& options, std::string& file) {
+  if (warp.product() != WarpProduct::kImage) return std::nullopt;
+  file = datasetSceneFile(dataset, options.sceneFile);
+  std::optional<Scene> scene(Scene::load(file));
+  if (scene->name() != dataset.sceneName || scene->seed() != dataset.sceneSeed) {
+    throw InputError(file, "name/seed",
+                     fmt::format("scene '{}' seed {} is not the dataset's scene '{}' seed {} "
+                                 "(dataset.json /scene)",
+                                 scene->name(), scene->seed(), dataset.sceneName,
+                                 dataset.sceneSeed));
+  }
+  return scene;
+}
+
 }  // namespace
 
+std::string datasetSceneFile(const DatasetIndex& dataset, const std::string& override) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!override.empty()) {
+    if (!fs::exists(override, ec)) throw InputError(override, "--scene", "does not exist");
+    return override;
+  }
+  const fs::path recorded(dataset.sceneFile);
+  std::vector<fs::path> tried = {recorded};
+  if (recorded.is_relative()) tried.push_back(fs::path(dataset.dir) / recorded);
+  for (const fs::path& p : tried) {
+    if (!p.empty() && fs::exists(p, ec)) return p.string();
+  }
+  throw InputError(dataset.pathOf("dataset.json"), "/scene/file",
+                   fmt::format("scene file '{}' not found{}: image validation traces the scene "
+                               "to split covisible from disoccluded pixels; pass --scene FILE",
+                               dataset.sceneFile,
+                               tried.size() > 1 ? fmt::format(" (nor {})", tried[1].string())
+                                                : std::string()));
+}
+
 ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
-                                 const std::function<void(int, int)>& onPair) {
+                                 const std::function<void(int, int)>& onPair,
+                                 const ValidationOptions& options) {
   warp.prepare(dataset);
   ValidationResult result;
   result.dataset = dataset.dir;
   result.candidateName = warp.name();
   result.candidateDescription = warp.description();
+  result.product = warp.product();
+  const std::optional<Scene> scene = loadValidationScene(dataset, warp, options, result.sceneFile);
   const int n = int(dataset.pairs.size());
   std::vector<std::optional<PairValidation>> slots(static_cast<size_t>(n));
   std::vector<std::exception_ptr> errors(static_cast<size_t>(n));
@@ -110,7 +195,8 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
     tbb::parallel_for(size_t(0), members.size(), [&](size_t m) {
       const int i = members[m];
       try {
-        slots[size_t(i)] = judgePair(dataset, constWarp, i, base);
+        slots[size_t(i)] = scene ? judgeImagePair(dataset, constWarp, i, base, *scene)
+                                 : judgePair(dataset, constWarp, i, base);
       } catch (...) {
         errors[size_t(i)] = std::current_exception();
       }
@@ -134,7 +220,37 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
   return result;
 }
 
-std::vector<std::string> gateStatNames() {
+namespace {
+
+/// The image statistics, in column order (docs/validate-your-warp.md "Warped images").
+constexpr const char* kImageStatNames[] = {"psnr_db", "ssim", "hole_frac"};
+
+std::vector<std::string> imageStatNames() {
+  std::vector<std::string> names;
+  for (std::string_view set : kImageSetNames) {
+    for (const char* stat : kImageStatNames) {
+      names.push_back(set == "all" ? fmt::format("image_{}", stat)
+                                   : fmt::format("image_{}_{}", stat, set));
+    }
+  }
+  return names;
+}
+
+/// The image statistic `name` of `pair`, or nothing when `name` is not one.
+std::optional<double> imageStat(const PairValidation& pair, const std::string& name) {
+  const std::vector<std::string> names = imageStatNames();
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) return std::nullopt;
+  const size_t i = size_t(it - names.begin());
+  const ImageSetStats& s = pair.image.set(int(i / 3));
+  const double values[] = {s.psnrDb, s.ssim, s.holeFrac};
+  return values[i % 3];
+}
+
+}  // namespace
+
+std::vector<std::string> gateStatNames(WarpProduct product) {
+  if (product == WarpProduct::kImage) return imageStatNames();
   std::vector<std::string> names;
   for (std::string_view set : kSetNames) {
     for (std::string_view stat : kStatNames) names.push_back(fmt::format("{}_{}", set, stat));
@@ -144,6 +260,7 @@ std::vector<std::string> gateStatNames() {
 }
 
 double pairStat(const PairValidation& pair, const std::string& name) {
+  if (const std::optional<double> v = imageStat(pair, name)) return *v;
   for (int s = 0; s < 2; ++s) {
     const std::string set(kSetNames[s]);
     if (name.rfind(set + "_", 0) != 0) continue;
@@ -157,16 +274,25 @@ double pairStat(const PairValidation& pair, const std::string& name) {
   throw InputError("", name, "not a per-pair statistic");
 }
 
-Gate parseGate(const std::string& text, bool above, const char* flag) {
+Gate parseGate(const std::string& text, bool above, const char* flag, WarpProduct product) {
   const size_t eq = text.find('=');
-  const std::vector<std::string> names = gateStatNames();
+  const std::vector<std::string> names = gateStatNames(product);
   Gate gate;
   gate.above = above;
   gate.stat = text.substr(0, eq);
   if (std::find(names.begin(), names.end(), gate.stat) == names.end()) {
+    const WarpProduct other =
+        product == WarpProduct::kImage ? WarpProduct::kFlow : WarpProduct::kImage;
+    const std::vector<std::string> otherNames = gateStatNames(other);
+    const bool ofOther =
+        std::find(otherNames.begin(), otherNames.end(), gate.stat) != otherNames.end();
     throw InputError(
         "", flag,
-        fmt::format("'{}': unknown statistic '{}' (expected STAT=VALUE, STAT one of {})", text,
+        fmt::format("'{}': {} '{}' (expected STAT=VALUE, STAT one of {})", text,
+                    ofOther ? (product == WarpProduct::kImage
+                                   ? "a flow statistic, not one of warped images"
+                                   : "an image statistic (--images only), not one of flows")
+                            : "unknown statistic",
                     gate.stat, fmt::join(names, ", ")));
   }
   const std::string value = eq == std::string::npos ? "" : text.substr(eq + 1);

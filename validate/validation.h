@@ -4,6 +4,7 @@
 /// (`flow.u/.v` + `mask` of `flow/BBBBBB-KKKKKK.exr`) over the sets all and noc, plus gates on the
 /// per-pair statistics.
 #include <warpcheck/flow/dataset.h>
+#include <warpcheck/validate/image_metrics.h>
 #include <warpcheck/validate/metrics.h>
 #include <warpcheck/validate/warp.h>
 
@@ -20,7 +21,8 @@ struct PairValidation {
   Motion p;
   WarpStatus status = WarpStatus::kMissing;
   std::string file, message;  ///< candidate file (if any); why missing / failed
-  FrameMetrics metrics;       ///< meaningful when status == kOk
+  FrameMetrics metrics;       ///< meaningful when status == kOk (flow warps)
+  ImageMetrics image;         ///< meaningful when status == kOk (image warps)
   /// Share of the set's pixels with a finite truth that have a finite estimate; NaN when the
   /// set is empty. Non-finite estimates (NaN/inf, .flo unknown, KITTI invalid) are counted
   /// here and excluded from the statistics.
@@ -30,6 +32,8 @@ struct PairValidation {
 struct ValidationResult {
   std::string dataset;  ///< the dataset directory
   std::string candidateName, candidateDescription;
+  WarpProduct product = WarpProduct::kFlow;  ///< which metrics the pairs carry
+  std::string sceneFile;  ///< image warps: the scene traced for the covisible split
   std::vector<PairValidation> pairs;  ///< dataset order
   int ok = 0, missing = 0, failed = 0;
 };
@@ -40,14 +44,32 @@ struct ValidationResult {
 /// both sizes) — the first such pair in dataset order, whatever the scheduling.
 /// `onPair` (may be empty) is called with (pairs done, total) for progress lines, one call at a
 /// time.
+///
+/// Image warps (WarpProduct::kImage) are judged against the target frame's colour
+/// (frames/KKKKKK.exr) by compareImages (image_metrics.h), split by covisibleFromBase
+/// (covisibility.h), which traces the dataset's scene: loadDatasetScene(dataset,
+/// options.sceneFile), loaded once before any pair. A target frame without colour is an
+/// InputError naming it.
+struct ValidationOptions {
+  std::string sceneFile;  ///< image warps: the scene to trace instead of the dataset's
+};
 ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
-                                 const std::function<void(int, int)>& onPair = {});
+                                 const std::function<void(int, int)>& onPair = {},
+                                 const ValidationOptions& options = {});
 
-/// The per-pair statistic names gates accept: `<set>_<stat>` for set in kSetNames and stat in
-/// kStatNames, plus `<set>_density` (e.g. noc_mean_px, all_p95_px, noc_density).
-std::vector<std::string> gateStatNames();
+/// The scene file an image validation traces: `override` when given, else the dataset's
+/// scene.file as recorded by `warpcheck dataset` — as is when absolute, else relative to the
+/// current directory (as it was given) or, failing that, to the dataset directory. InputError
+/// naming dataset.json's /scene/file (or `--scene`) when no such file exists.
+std::string datasetSceneFile(const DatasetIndex& dataset, const std::string& override);
 
-/// The value of statistic `name` (one of gateStatNames()) for an ok pair.
+/// The per-pair statistic names gates accept. Flow warps: `<set>_<stat>` for set in kSetNames
+/// and stat in kStatNames, plus `<set>_density` (e.g. noc_mean_px, all_p95_px, noc_density).
+/// Image warps: `image_<psnr_db|ssim|hole_frac>` and the same with `_covisible` /
+/// `_disoccluded` appended (all first, then covisible, then disoccluded).
+std::vector<std::string> gateStatNames(WarpProduct product = WarpProduct::kFlow);
+
+/// The value of statistic `name` (one of gateStatNames() of either product) for an ok pair.
 double pairStat(const PairValidation& pair, const std::string& name);
 
 /// A bound on one statistic: `--fail-above STAT=VALUE` (fails when value > bound) or
@@ -59,9 +81,11 @@ struct Gate {
   bool above = true;  ///< true: --fail-above
 };
 
-/// Parses `STAT=VALUE`; InputError naming `flag` and listing the valid names for an unknown STAT,
-/// or naming the value when it is not a finite number.
-Gate parseGate(const std::string& text, bool above, const char* flag);
+/// Parses `STAT=VALUE`; InputError naming `flag` and listing the valid names of `product` for
+/// an unknown STAT (saying so when it is a statistic of the other product), or naming the value
+/// when it is not a finite number.
+Gate parseGate(const std::string& text, bool above, const char* flag,
+               WarpProduct product = WarpProduct::kFlow);
 
 /// The outcome of the gates over the ok pairs of a result.
 struct GateVerdict {

@@ -29,30 +29,49 @@ nlohmann::ordered_json jnum(double v) {
 }
 
 /// (gate stat name, value) of an ok pair, in validationCsvHeader() order after the motion.
-std::vector<std::pair<std::string, double>> pairStats(const PairValidation& pair) {
+std::vector<std::pair<std::string, double>> pairStats(const PairValidation& pair,
+                                                      WarpProduct product) {
   std::vector<std::pair<std::string, double>> out;
-  for (const std::string& name : gateStatNames()) out.emplace_back(name, pairStat(pair, name));
+  for (const std::string& name : gateStatNames(product))
+    out.emplace_back(name, pairStat(pair, name));
   return out;
+}
+
+/// Per pair of an image warp, per set: the counts and the MSE behind the statistics (the MSE
+/// stays finite where PSNR is +inf, which JSON writes as null).
+nlohmann::ordered_json imageSetCounts(const ImageMetrics& m) {
+  nlohmann::ordered_json j;
+  for (int s = 0; s < 3; ++s) {
+    const ImageSetStats& st = m.set(s);
+    j[std::string(kImageSetNames[s])] = {{"pixels", st.pixels},
+                                         {"holes", st.holes},
+                                         {"ssim_pixels", st.ssimPixels},
+                                         {"mse", jnum(st.mse)}};
+  }
+  return j;
 }
 
 }  // namespace
 
-std::vector<std::string> validationCsvHeader() {
+std::vector<std::string> validationCsvHeader(WarpProduct product) {
   std::vector<std::string> h = {"base", "target", "offset", "status"};
   for (const char* c : kMotionColumns) h.emplace_back(c);
-  for (const std::string& name : gateStatNames()) h.push_back(fmt::format("candidate_{}", name));
+  for (const std::string& name : gateStatNames(product)) {
+    // The image statistics are named as they are (image_…), the flow ones candidate_<set>_….
+    h.push_back(product == WarpProduct::kImage ? name : fmt::format("candidate_{}", name));
+  }
   return h;
 }
 
 std::string validationCsv(const ValidationResult& result) {
-  std::string text = fmt::format("{}\n", fmt::join(validationCsvHeader(), ","));
-  const size_t statCount = gateStatNames().size();
+  std::string text = fmt::format("{}\n", fmt::join(validationCsvHeader(result.product), ","));
+  const size_t statCount = gateStatNames(result.product).size();
   for (const PairValidation& pair : result.pairs) {
     text += fmt::format("{},{},{},{}", pair.base, pair.target, pair.target - pair.base,
                         warpStatusName(pair.status));
     for (int i = 0; i < 6; ++i) text += fmt::format(",{}", roundTripText(pair.p[i]));
     if (pair.status == WarpStatus::kOk) {
-      for (const auto& [name, value] : pairStats(pair))
+      for (const auto& [name, value] : pairStats(pair, result.product))
         text += fmt::format(",{}", roundTripText(value));
     } else {
       text += std::string(statCount, ',');
@@ -70,7 +89,10 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
   j["warpcheck_version"] = WARPCHECK_VERSION;
   j["conventions"] = conventionsText();
   j["dataset"] = result.dataset;
-  j["candidate"] = {{"name", result.candidateName}, {"description", result.candidateDescription}};
+  j["candidate"] = {{"name", result.candidateName},
+                    {"description", result.candidateDescription},
+                    {"product", result.product == WarpProduct::kImage ? "image" : "flow"}};
+  if (result.product == WarpProduct::kImage) j["scene_file"] = result.sceneFile;
 
   // Summary over the ok pairs: per statistic the mean and the extremes of its finite values,
   // and how many ok pairs had none (NaN: an empty set or no estimate at all).
@@ -80,7 +102,7 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
   summary["missing"] = result.missing;
   summary["failed"] = result.failed;
   nlohmann::ordered_json stats;
-  for (const std::string& name : gateStatNames()) {
+  for (const std::string& name : gateStatNames(result.product)) {
     double sum = 0, lo = INFINITY, hi = -INFINITY;
     int finite = 0, nan = 0;
     for (const PairValidation& pair : result.pairs) {
@@ -126,12 +148,16 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
     r["message"] = pair.message;
     if (pair.status == WarpStatus::kOk) {
       nlohmann::ordered_json s;
-      for (const auto& [name, value] : pairStats(pair)) s[name] = jnum(value);
+      for (const auto& [name, value] : pairStats(pair, result.product)) s[name] = jnum(value);
       r["candidate"] = std::move(s);
-      r["count_all"] = pair.metrics.all.count;
-      r["count_noc"] = pair.metrics.noc.count;
-      r["no_estimate_all"] = pair.metrics.all.missing;
-      r["no_estimate_noc"] = pair.metrics.noc.missing;
+      if (result.product == WarpProduct::kImage) {
+        r["image_sets"] = imageSetCounts(pair.image);
+      } else {
+        r["count_all"] = pair.metrics.all.count;
+        r["count_noc"] = pair.metrics.noc.count;
+        r["no_estimate_all"] = pair.metrics.all.missing;
+        r["no_estimate_noc"] = pair.metrics.noc.missing;
+      }
     }
     pairs.push_back(std::move(r));
   }

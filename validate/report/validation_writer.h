@@ -14,10 +14,13 @@ namespace warpcheck {
 inline constexpr const char* kValidationFormat = "warpcheck-validation";
 inline constexpr int kValidationVersion = 1;
 
-/// The pairs.csv columns, in order: base, target, offset, status, p_tx … p_rz, then
-/// candidate_<set>_<stat> for set in kSetNames and stat in kStatNames, then
-/// candidate_<set>_density for each set.
-std::vector<std::string> validationCsvHeader();
+/// The pairs.csv columns, in order: base, target, offset, status, p_tx … p_rz, then for flow
+/// warps candidate_<set>_<stat> for set in kSetNames and stat in kStatNames, then
+/// candidate_<set>_density for each set; for image warps instead the image statistics
+/// (gateStatNames(kImage): image_psnr_db, image_ssim, image_hole_frac, then the same with
+/// _covisible, then with _disoccluded). The flow columns are omitted in image mode, not left
+/// empty: an image warp has no flow, and an empty cell already means "pair not ok".
+std::vector<std::string> validationCsvHeader(WarpProduct product = WarpProduct::kFlow);
 
 /// pairs.csv text (numbers round-trip; non-ok pairs have empty statistic cells; a statistic
 /// that cannot be computed is "nan").

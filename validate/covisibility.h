@@ -1,0 +1,27 @@
+#pragma once
+/// Which pixels of a target frame a forward warp of the base frame *can* get right
+/// (`warpcheck validate --images`, docs/validate-your-warp.md "Warped images").
+#include <warpcheck/raytrace/camera.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace warpcheck {
+
+class Scene;
+
+/// Per target pixel 1 = covisible, 0 = disoccluded. A target pixel with a surface hit is
+/// covisible when its surface point (from `targetDepth`) projects in front of the base camera,
+/// inside the base image, and the segment from the base camera centre to it hits nothing
+/// before it: the occlusion test of flow/ground_truth.h (markOcclusions, same tolerances) run
+/// with the roles of the cameras swapped (groundTruthWithVisibility from target to base). A
+/// sky pixel (depth +inf) is covisible when its direction, rotated into the base camera, lands
+/// inside the base image on a base pixel that is sky too (`baseDepth` = +inf there); otherwise
+/// terrain hides that sky from the base (or it is out of frame) and it is disoccluded.
+/// Deterministic for any thread count.
+std::vector<uint8_t> covisibleFromBase(const Scene& scene, const Camera& base, const Camera& target,
+                                       std::span<const float> targetDepth,
+                                       std::span<const float> baseDepth);
+
+}  // namespace warpcheck
