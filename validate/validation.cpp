@@ -288,12 +288,12 @@ Gate parseGate(const std::string& text, bool above, const char* flag, WarpProduc
         std::find(otherNames.begin(), otherNames.end(), gate.stat) != otherNames.end();
     throw InputError(
         "", flag,
-        fmt::format("'{}': {} '{}' (expected STAT=VALUE, STAT one of {})", text,
+        fmt::format("'{}': '{}' is {} (expected STAT=VALUE, STAT one of {})", text, gate.stat,
                     ofOther ? (product == WarpProduct::kImage
                                    ? "a flow statistic, not one of warped images"
                                    : "an image statistic (--images only), not one of flows")
-                            : "unknown statistic",
-                    gate.stat, fmt::join(names, ", ")));
+                            : "an unknown statistic",
+                    fmt::join(names, ", ")));
   }
   const std::string value = eq == std::string::npos ? "" : text.substr(eq + 1);
   size_t used = 0;
