@@ -78,7 +78,9 @@ ImageFloat readImageFloatUncaught(const std::string& path) {
   image.gamma = spec.get_float_attribute("oiio:Gamma", 0.0f);
   image.channelNames = spec.channelnames;
   image.alphaChannel = spec.alpha_channel;
-  image.integerSamples = !spec.format.is_floating_point();
+  if (!spec.format.is_floating_point() && !spec.format.is_signed()) {
+    image.integerMax = std::ldexp(1.0, int(spec.format.size()) * 8) - 1.0;
+  }
   return image;
 }
 

@@ -26,12 +26,14 @@ struct ImageFloat {
   /// What the file says about its samples (for readers that convert to linear light):
   /// OpenImageIO's "oiio:ColorSpace" ("sRGB", "Linear", "GammaCorrected", …; "" when the file
   /// says nothing) and "oiio:Gamma" (0 when absent), the channel names, the alpha channel
-  /// (-1 when none) and whether the file stores integer samples (normalised as above).
+  /// (-1 when none) and, for files of unsigned integer samples (normalised as above), the
+  /// largest code (255, 65535; 0 for float files), so that a reader can recover code / max
+  /// exactly (OpenImageIO's float multiply can be one ulp off it).
   std::string colorSpace;
   float gamma = 0;
   std::vector<std::string> channelNames;
   int alphaChannel = -1;
-  bool integerSamples = false;
+  double integerMax = 0;
 };
 
 /// Reads the first subimage of any OpenImageIO format. Unreadable, truncated or corrupt files

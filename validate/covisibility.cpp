@@ -1,6 +1,6 @@
 #include <warpcheck/flow/flow_field.h>
 #include <warpcheck/flow/ground_truth.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/validate/covisibility.h>
 
 #include <cmath>
@@ -8,31 +8,34 @@
 namespace warpcheck {
 
 std::vector<uint8_t> covisibleFromBase(const Scene& scene, const Camera& base, const Camera& target,
-                                       std::span<const float> targetDepth,
-                                       std::span<const float> baseDepth) {
+                                       std::span<const float> targetDepth) {
   const Intrinsics& in = target.intrinsics;
   const size_t n = size_t(in.pixelCount());
-  if (baseDepth.size() != n) {
-    throw InputError("", "base depth",
-                     "has " + std::to_string(baseDepth.size()) + " values for " +
-                         std::to_string(n) + " pixels");
-  }
   // Flow from the target to the base, with the visibility classes seen from the base camera.
   FlowField toBase;
   groundTruthWithVisibility(scene, target, base, targetDepth, toBase);
   std::vector<uint8_t> covisible(n);
+  std::vector<uint32_t> sky;  // sky pixels landing inside the base image, in index order
   for (size_t k = 0; k < n; ++k) {
     const auto cls = PixelClass(toBase.mask[k]);
-    if (cls == PixelClass::Visible) {
-      covisible[k] = 1;
-    } else if (cls == PixelClass::Sky) {
-      // Where the sky direction lands in the base image (NaN when behind the base camera).
-      const double u = double(k % size_t(in.width)) + 0.5 + double(toBase.u[k]);
-      const double v = double(k / size_t(in.width)) + 0.5 + double(toBase.v[k]);
-      const bool inside = u >= 0 && u < in.width && v >= 0 && v < in.height;  // false for NaN
-      covisible[k] = inside && std::isinf(baseDepth[size_t(v) * size_t(in.width) + size_t(u)]);
-    }
+    covisible[k] = cls == PixelClass::Visible;
+    if (cls != PixelClass::Sky) continue;
+    // Where the sky direction lands in the base image (NaN when behind the base camera).
+    const double u = double(k % size_t(in.width)) + 0.5 + double(toBase.u[k]);
+    const double v = double(k / size_t(in.width)) + 0.5 + double(toBase.v[k]);
+    if (u >= 0 && u < in.width && v >= 0 && v < in.height) sky.push_back(uint32_t(k));
   }
+  std::vector<glm::vec3> directions(sky.size());
+  const glm::dmat3 worldFromTarget(target.worldFromCamera);
+  for (size_t s = 0; s < sky.size(); ++s) {
+    const size_t k = sky[s];
+    const glm::dvec3 d = target.directionAt(double(k % size_t(in.width)) + 0.5,
+                                            double(k / size_t(in.width)) + 0.5);
+    directions[s] = glm::vec3(glm::normalize(worldFromTarget * d) * kSkyReachM);
+  }
+  std::vector<float> tHit(sky.size());
+  traceSegments(scene, base.position(), directions, kSkyRayNear, tHit);
+  for (size_t s = 0; s < sky.size(); ++s) covisible[sky[s]] = std::isinf(tHit[s]);
   return covisible;
 }
 

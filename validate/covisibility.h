@@ -16,12 +16,17 @@ class Scene;
 /// inside the base image, and the segment from the base camera centre to it hits nothing
 /// before it: the occlusion test of flow/ground_truth.h (markOcclusions, same tolerances) run
 /// with the roles of the cameras swapped (groundTruthWithVisibility from target to base). A
-/// sky pixel (depth +inf) is covisible when its direction, rotated into the base camera, lands
-/// inside the base image on a base pixel that is sky too (`baseDepth` = +inf there); otherwise
-/// terrain hides that sky from the base (or it is out of frame) and it is disoccluded.
+/// sky pixel (depth +inf: a point at infinity) is covisible when its direction, rotated into
+/// the base camera, lands inside the base image and a ray from the base camera centre along it
+/// (kSkyReachM long) hits nothing: the base sees the same sky. Otherwise the base sees terrain
+/// or trees there (or nothing: out of frame) and the sky pixel is disoccluded.
 /// Deterministic for any thread count.
 std::vector<uint8_t> covisibleFromBase(const Scene& scene, const Camera& base, const Camera& target,
-                                       std::span<const float> targetDepth,
-                                       std::span<const float> baseDepth);
+                                       std::span<const float> targetDepth);
+
+/// Length of the sky visibility ray: beyond any scene (scenes are at most tens of km wide).
+inline constexpr double kSkyReachM = 1e6;
+/// Its start, as a share of kSkyReachM (1 mm): skips nothing a camera could be inside of.
+inline constexpr float kSkyRayNear = 1e-9f;
 
 }  // namespace warpcheck

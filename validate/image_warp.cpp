@@ -29,7 +29,7 @@ enum class Transfer { kLinear, kSrgb, kGamma };
 /// How the file's samples become linear light (see readWarpedImage).
 Transfer transferOf(const ImageFloat& image, const std::string& file) {
   const std::string space = lowercase(image.colorSpace);
-  if (space.empty()) return image.integerSamples ? Transfer::kSrgb : Transfer::kLinear;
+  if (space.empty()) return image.integerMax > 0 ? Transfer::kSrgb : Transfer::kLinear;
   if (space == "srgb" || space == "srgb_texture" || space == "srgb_rec709_scene") {
     return Transfer::kSrgb;
   }
@@ -47,9 +47,14 @@ Transfer transferOf(const ImageFloat& image, const std::string& file) {
 }
 
 /// sRGB decoding, IEC 61966-2-1:1999 §5.2 (the inverse of linearToSrgb8 in image_io.h).
-float srgbToLinear(float c) {
-  const double v = c;
+float srgbToLinear(double v) {
   return float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+}
+
+/// The encoded value of a sample in [0, 1]: for integer files exactly code / max (the
+/// normalised float can be an ulp off), else as read.
+double encodedValue(float sample, double integerMax) {
+  return integerMax > 0 ? std::round(double(sample) * integerMax) / integerMax : double(sample);
 }
 
 /// Which source channel feeds each of R, G, B: named R, G, B first, else the first three
@@ -89,10 +94,10 @@ WarpedImage readWarpedImage(const std::string& file) {
     const float* src = &image.pixels[k * size_t(image.channels)];
     float* dst = &out.pixels[k * size_t(out.channels)];
     for (size_t c = 0; c < 3; ++c) {
-      const float v = src[rgb[c]];
+      const double v = encodedValue(src[rgb[c]], image.integerMax);
       dst[c] = transfer == Transfer::kSrgb    ? srgbToLinear(v)
-               : transfer == Transfer::kGamma ? float(std::pow(double(v), double(image.gamma)))
-                                              : v;
+               : transfer == Transfer::kGamma ? float(std::pow(v, double(image.gamma)))
+                                              : float(v);
     }
     if (alpha) dst[3] = src[image.alphaChannel];
   }

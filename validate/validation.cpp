@@ -111,7 +111,7 @@ PairValidation judgeImagePair(const DatasetIndex& dataset, const Warp& warp, int
   }
   const std::vector<uint8_t> covisible =
       covisibleFromBase(scene, datasetCamera(dataset, pair.base),
-                        datasetCamera(dataset, pair.target), target.depth, base.depth);
+                        datasetCamera(dataset, pair.target), target.depth);
   out.image = compareImages(image, target.rgb, covisible);
   return out;
 }
