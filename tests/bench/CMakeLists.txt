@@ -5,3 +5,8 @@ foreach(b bench_render bench_flow)
   target_link_libraries(${b} PRIVATE warpcheck::flow benchmark::benchmark warpcheck_warnings)
   target_compile_definitions(${b} PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# Image mode of `warpcheck validate` (needs the validate layer).
+add_executable(bench_image_metrics bench_image_metrics.cpp)
+target_link_libraries(bench_image_metrics PRIVATE warpcheck::validate benchmark::benchmark
+                                                  warpcheck_warnings)
+target_compile_definitions(bench_image_metrics PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
