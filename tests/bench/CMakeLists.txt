@@ -10,3 +10,9 @@ endforeach()
 add_executable(bench_validate bench_validate.cpp)
 target_link_libraries(bench_validate PRIVATE warpcheck::validate benchmark::benchmark warpcheck_warnings)
 target_compile_definitions(bench_validate PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Image mode of `warpcheck validate` (needs the validate layer).
+add_executable(bench_image_metrics bench_image_metrics.cpp)
+target_link_libraries(bench_image_metrics PRIVATE warpcheck::validate benchmark::benchmark
+                                                  warpcheck_warnings)
+target_compile_definitions(bench_image_metrics PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

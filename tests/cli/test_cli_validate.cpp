@@ -419,11 +419,12 @@ TEST_F(CliValidateTest, ReportNamesTheWorstPairAndSummarisesEverySequence) {
   EXPECT_EQ(seqs[0].at("pairs"), 3);
   EXPECT_EQ(seqs[0].at("ok"), 2);
   EXPECT_EQ(seqs[0].at("missing"), 1);
-  EXPECT_NEAR(seqs[0].at("noc_mean_px_max").get<double>(), 0.25, kOffsetTolPx);
+  EXPECT_EQ(seqs[0].at("stat"), "noc_mean_px");
+  EXPECT_NEAR(seqs[0].at("worst").get<double>(), 0.25, kOffsetTolPx);
   EXPECT_EQ(seqs[1].at("base"), 3);
   EXPECT_EQ(seqs[1].at("worst_target"), 5);
-  EXPECT_NEAR(seqs[1].at("noc_mean_px_max").get<double>(), 1.0, kOffsetTolPx);
-  EXPECT_NEAR(seqs[1].at("noc_mean_px_mean").get<double>(), 0.625, kOffsetTolPx);
+  EXPECT_NEAR(seqs[1].at("worst").get<double>(), 1.0, kOffsetTolPx);
+  EXPECT_NEAR(seqs[1].at("mean").get<double>(), 0.625, kOffsetTolPx);
 
   const std::string html = test::readText(path("out/report/index.html"));
   EXPECT_NE(html.find("Pair 000003-000005 (offset 2) has the largest noc mean endpoint error"),
@@ -512,6 +513,37 @@ TEST_F(CliValidateTest, OneWarpJudgesADatasetTwiceWithTheSameResult) {
   const ValidationResult second = validateDataset(index(), *warp);
   EXPECT_EQ(first.ok, kPairs);
   EXPECT_EQ(validationCsv(first), validationCsv(second));
+}
+
+TEST_F(CliValidateTest, ImageModeReportRanksPairsByPsnr) {
+  // The ray-traced target frames as the warped images (PSNR +inf) except pair (3,5), which gets
+  // the base frame 0 instead: it is the one finite, lowest PSNR, and the sequences of
+  // results.json rank by image_psnr_db.
+  const fs::path cdir = dir_ / "img";
+  fs::create_directories(cdir);
+  for (const DatasetPair& pair : index().pairs) {
+    const int source = pair.base == 3 && pair.target == 5 ? 0 : pair.target;
+    fs::copy_file(datasetDir() + "/" + index().frames[size_t(source)].image,
+                  cdir / fmt::format("{:06d}-{:06d}.exr", pair.base, pair.target));
+  }
+  const RunResult r = validate("--images '" + cdir.string() + "' --scene '" +
+                                   (*root_ / "scene.json").string() + "'",
+                               path("out"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const Csv csv = parseCsv(test::readText(path("out/pairs.csv")));
+  const double psnr = csv.number(4, "image_psnr_db");
+  EXPECT_TRUE(std::isfinite(psnr));
+  const std::string html = test::readText(path("out/report/index.html"));
+  EXPECT_NE(html.find(fmt::format("Pair 000003-000005 (offset 2) has the lowest PSNR: {:.2f} dB",
+                                  psnr)),
+            std::string::npos);
+  EXPECT_NE(html.find("Image quality against the frame offset"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(test::readText(path("out/results.json")));
+  const nlohmann::json& seq = j.at("sequences").at(1);
+  EXPECT_EQ(seq.at("stat"), "image_psnr_db");
+  EXPECT_EQ(seq.at("worst_target"), 5);
+  EXPECT_EQ(seq.at("worst").get<double>(), psnr);
+  EXPECT_TRUE(j.at("sequences").at(0).at("worst").is_null());  // every PSNR there is +inf
 }
 
 }  // namespace

@@ -53,63 +53,101 @@ WorstFrame worstFrameOf(const WorstPair& worst) {
 
 bool isOk(const PairValidation& p) { return p.status == WarpStatus::kOk; }
 
-/// noc and all mean EPE against the offset k − b: the mean over the pairs at each offset and
-/// the worst pair there.
+/// The mean of statistic `name`'s finite values over `pairs` (NaN when none).
+double meanOf(const std::vector<const PairValidation*>& pairs, const std::string& name) {
+  double sum = 0;
+  int n = 0;
+  for (const PairValidation* p : pairs) {
+    const double v = pairStat(*p, name);
+    if (std::isfinite(v)) sum += v, ++n;
+  }
+  return n ? sum / n : NAN;
+}
+
+/// The worst finite value of the headline statistic over `pairs` (NaN when none).
+double worstOf(const std::vector<const PairValidation*>& pairs, const HeadlineStat& headline) {
+  double worst = NAN;
+  for (const PairValidation* p : pairs) {
+    const double v = pairStat(*p, headline.name);
+    if (!std::isfinite(v)) continue;
+    if (std::isnan(worst) || (headline.largerIsWorse ? v > worst : v < worst)) worst = v;
+  }
+  return worst;
+}
+
+/// The error against the offset k − b: per offset the mean over its pairs (flow: noc and all
+/// mean EPE; images: PSNR of all, covisible and disoccluded pixels) and the worst pair there.
 svg::LinePlot offsetPlot(const ValidationResult& r) {
   std::map<int, std::vector<const PairValidation*>> byOffset;
   for (const PairValidation& p : r.pairs) {
     if (isOk(p)) byOffset[p.target - p.base].push_back(&p);
   }
-  svg::Series nocMean{"noc_mean", "noc mean EPE, mean over pairs", {}, {}, svg::okabe_ito::kBlue};
-  svg::Series nocMax{"noc_max_pair", "noc mean EPE, worst pair", {}, {},
-                     svg::okabe_ito::kVermillion, "6 3"};
-  svg::Series allMean{"all_mean", "all mean EPE, mean over pairs", {}, {},
-                      svg::okabe_ito::kBluishGreen, "2 3"};
-  for (const auto& [offset, pairs] : byOffset) {
-    double nocSum = 0, allSum = 0, worst = NAN;
-    int nocN = 0, allN = 0;
-    for (const PairValidation* p : pairs) {
-      const double noc = p->metrics.noc.meanPx, all = p->metrics.all.meanPx;
-      if (std::isfinite(noc)) nocSum += noc, ++nocN, worst = std::isnan(worst) ? noc : std::max(worst, noc);
-      if (std::isfinite(all)) allSum += all, ++allN;
-    }
-    for (svg::Series* s : {&nocMean, &nocMax, &allMean}) s->x.push_back(offset);
-    nocMean.y.push_back(nocN ? nocSum / nocN : NAN);
-    nocMax.y.push_back(worst);
-    allMean.y.push_back(allN ? allSum / allN : NAN);
+  const bool image = r.product == WarpProduct::kImage;
+  const HeadlineStat headline = headlineStat(r.product);
+  struct Line {
+    std::string stat, label;
+  };
+  const std::vector<Line> means =
+      image ? std::vector<Line>{{"image_psnr_db", "PSNR, all pixels, mean over pairs"},
+                                {"image_psnr_db_covisible", "PSNR, covisible, mean over pairs"},
+                                {"image_psnr_db_disoccluded", "PSNR, disoccluded, mean over pairs"}}
+            : std::vector<Line>{{"noc_mean_px", "noc mean EPE, mean over pairs"},
+                                {"all_mean_px", "all mean EPE, mean over pairs"}};
+  const char* colours[] = {svg::okabe_ito::kBlue, svg::okabe_ito::kBluishGreen,
+                           svg::okabe_ito::kReddishPurple};
+  const char* dashes[] = {"", "2 3", "8 3 2 3"};
+  std::vector<svg::Series> series;
+  for (size_t k = 0; k < means.size(); ++k) {
+    series.push_back({means[k].stat, means[k].label, {}, {}, colours[k], dashes[k]});
   }
+  svg::Series worst{"worst_pair", fmt::format("{}, worst pair", image ? "PSNR, all pixels" : "noc mean EPE"),
+                    {}, {}, svg::okabe_ito::kVermillion, "6 3"};
+  for (const auto& [offset, pairs] : byOffset) {
+    for (size_t k = 0; k < means.size(); ++k) {
+      series[k].x.push_back(offset);
+      series[k].y.push_back(meanOf(pairs, means[k].stat));
+    }
+    worst.x.push_back(offset);
+    worst.y.push_back(worstOf(pairs, headline));
+  }
+  series.insert(series.begin() + 1, worst);
   svg::LinePlot plot;
-  plot.title = "Error against the frame offset";
+  plot.title = image ? "Image quality against the frame offset" : "Error against the frame offset";
   plot.xLabel = "frame offset k \u2212 b (frames)";
-  plot.yLabel = "mean endpoint error (px)";
-  plot.series = {nocMean, nocMax, allMean};
+  plot.yLabel = image ? "PSNR (dB)" : "mean endpoint error (px)";
+  plot.series = std::move(series);
   plot.minXStep = 1;
+  plot.yFromZero = !image;
   return plot;
 }
 
-/// Each ok pair's noc mean EPE against |p_dof|, or nothing when the DOF is 0 in every pair.
+/// Each ok pair's headline statistic against |p_dof|, or nothing when the DOF is 0 in every pair.
 std::optional<svg::LinePlot> dofPlot(const ValidationResult& r, int dof) {
   const DofAxis& axis = kDofAxes[dof];
+  const HeadlineStat headline = headlineStat(r.product);
   svg::Markers points;
-  points.label = "pair (noc mean EPE)";
+  points.label = fmt::format("pair ({})", headline.name);
   points.cssClass = "pair-point";
   points.colour = svg::okabe_ito::kBlue;
   points.xName = fmt::format("|{}| =", axis.name);
   double largest = 0;
   for (const PairValidation& p : r.pairs) {
-    if (!isOk(p) || !std::isfinite(p.metrics.noc.meanPx)) continue;
+    if (!isOk(p)) continue;
+    const double v = pairStat(p, headline.name);
+    if (!std::isfinite(v)) continue;
     const double magnitude = std::abs(p.p[dof]) * axis.scale;
     largest = std::max(largest, magnitude);
     points.x.push_back(magnitude);
-    points.y.push_back(p.metrics.noc.meanPx);
+    points.y.push_back(v);
   }
   // Below 1e-9 (m or rad) a component is rounding noise of the poses, not motion.
   if (!(largest > 1e-9 * axis.scale)) return std::nullopt;
   svg::LinePlot plot;
   plot.title = fmt::format("Error against |{}|", axis.name);
   plot.xLabel = fmt::format("|{}| of the pair ({})", axis.name, axis.unit);
-  plot.yLabel = "noc mean endpoint error (px)";
+  plot.yLabel = headline.largerIsWorse ? "noc mean endpoint error (px)" : "PSNR, all pixels (dB)";
   plot.markers = {points};
+  plot.yFromZero = headline.largerIsWorse;
   plot.width = 370;
   plot.height = 290;
   plot.xTickTarget = 4;
@@ -139,68 +177,97 @@ std::string verdictHtml(const ValidationResult& r, const std::vector<Gate>& gate
   return h;
 }
 
-/// Mean and extreme (max; min for the densities) of a statistic's finite values over the ok
-/// pairs, and how many ok pairs have no value.
+/// Whether a smaller value of statistic `name` is the worse one (densities, PSNR, SSIM).
+bool smallerIsWorse(const std::string& name) {
+  return name.ends_with("_density") || name.starts_with("image_psnr") ||
+         name.starts_with("image_ssim");
+}
+
+/// Mean and worst of a statistic's finite values over the ok pairs, and how many ok pairs have
+/// no finite value (for PSNR: +inf, an exact image, is counted there too).
 struct Spread {
-  double mean = NAN, extreme = NAN;
-  int nan = 0;
+  double mean = NAN, worst = NAN;
+  int nonFinite = 0;
 };
 Spread spreadOf(const ValidationResult& r, const std::string& name) {
   Spread out;
-  const bool density = name.ends_with("_density");
+  const bool smaller = smallerIsWorse(name);
   double sum = 0;
   int n = 0;
   for (const PairValidation& p : r.pairs) {
     if (!isOk(p)) continue;
     const double v = pairStat(p, name);
     if (!std::isfinite(v)) {
-      ++out.nan;
+      ++out.nonFinite;
       continue;
     }
     sum += v, ++n;
-    if (std::isnan(out.extreme) || (density ? v < out.extreme : v > out.extreme)) out.extreme = v;
+    if (std::isnan(out.worst) || (smaller ? v < out.worst : v > out.worst)) out.worst = v;
   }
   if (n) out.mean = sum / n;
   return out;
 }
 
-/// One row per statistic, the two pixel sets side by side.
+/// The statistics as rows and the pixel sets as column groups, for either product.
+struct StatGrid {
+  std::vector<std::string> stats, sets, setTitles;
+  std::string name(const std::string& stat, const std::string& set) const {
+    if (stats.front() != "psnr_db") return fmt::format("{}_{}", set, stat);
+    return set == "all" ? fmt::format("image_{}", stat) : fmt::format("image_{}_{}", stat, set);
+  }
+};
+StatGrid statGrid(WarpProduct product) {
+  if (product == WarpProduct::kImage) {
+    return {{"psnr_db", "ssim", "hole_frac"},
+            {"all", "covisible", "disoccluded"},
+            {"all pixels", "covisible (seen from the base)", "disoccluded (no source)"}};
+  }
+  StatGrid g{std::vector<std::string>(std::begin(kStatNames), std::end(kStatNames)),
+             {"all", "noc"},
+             {"all (every pixel with a truth)", "noc (visible in both frames)"}};
+  g.stats.emplace_back("density");
+  return g;
+}
+
 std::string summaryTable(const ValidationResult& r) {
-  std::string h =
-      "<table class=\"summary\"><tr><th rowspan=\"2\">statistic</th><th colspan=\"3\">all "
-      "(every pixel with a truth)</th><th colspan=\"3\">noc (visible in both frames)</th></tr>\n"
-      "<tr><th>mean over pairs</th><th>worst pair</th><th>pairs without a value</th>"
-      "<th>mean over pairs</th><th>worst pair</th><th>pairs without a value</th></tr>\n";
-  std::vector<std::string> stats(std::begin(kStatNames), std::end(kStatNames));
-  stats.emplace_back("density");
+  const StatGrid grid = statGrid(r.product);
+  std::string h = "<table class=\"summary\"><tr><th rowspan=\"2\">statistic</th>";
+  std::string sub = "<tr>";
+  for (const std::string& title : grid.setTitles) {
+    h += fmt::format("<th colspan=\"3\">{}</th>", esc(title));
+    sub += "<th>mean over pairs</th><th>worst pair</th><th>pairs without a finite value</th>";
+  }
+  h += "</tr>\n" + sub + "</tr>\n";
   const auto cell = [](double v) {
     return fmt::format("<td class=\"num\">{}</td>", std::isfinite(v) ? fmt::format("{:.4g}", v) : "n/a");
   };
-  for (const std::string& stat : stats) {
+  for (const std::string& stat : grid.stats) {
     h += fmt::format("<tr><td>{}</td>", esc(stat));
-    for (std::string_view set : kSetNames) {
-      const Spread s = spreadOf(r, fmt::format("{}_{}", set, stat));
-      h += cell(s.mean) + cell(s.extreme) + fmt::format("<td class=\"num\">{}</td>", s.nan);
+    for (const std::string& set : grid.sets) {
+      const Spread s = spreadOf(r, grid.name(stat, set));
+      h += cell(s.mean) + cell(s.worst) + fmt::format("<td class=\"num\">{}</td>", s.nonFinite);
     }
     h += "</tr>\n";
   }
   return h + "</table>\n<p class=\"facts\">Worst pair: the largest value, or the smallest for "
-             "the densities. Gate names are &lt;set&gt;_&lt;statistic&gt;, e.g. noc_mean_px.</p>\n";
+             "densities, PSNR and SSIM. Gate names as in pairs.csv without the candidate_ "
+             "prefix, e.g. noc_mean_px or image_psnr_db_covisible.</p>\n";
 }
 
 std::string sequencesTable(const ValidationResult& r) {
-  std::string h =
+  const std::string stat = headlineStat(r.product).name;
+  std::string h = fmt::format(
       "<table class=\"sequences\"><tr><th>base frame</th><th>pairs</th><th>ok</th>"
-      "<th>missing</th><th>failed</th><th>noc mean EPE, mean (px)</th>"
-      "<th>noc mean EPE, max (px)</th><th>worst target</th><th>all mean EPE, max (px)</th></tr>\n";
+      "<th>missing</th><th>failed</th><th>{0}, mean</th><th>{0}, worst</th>"
+      "<th>worst target</th></tr>\n",
+      esc(stat));
   for (const SequenceSummary& s : sequenceSummaries(r)) {
     h += fmt::format(
         "<tr><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
-        "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
-        s.base, s.pairs, s.ok, s.missing, s.failed, pixelText(s.nocMeanPxMean),
-        pixelText(s.nocMeanPxMax), s.worstTarget < 0 ? "n/a" : std::to_string(s.worstTarget),
-        pixelText(s.allMeanPxMax));
+        "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
+        s.base, s.pairs, s.ok, s.missing, s.failed, fixedText(s.mean, 4), fixedText(s.worst, 4),
+        s.worstTarget < 0 ? "n/a" : std::to_string(s.worstTarget));
   }
   return h + "</table>\n";
 }
@@ -234,7 +301,30 @@ std::string imageFigure(const std::string& src, const std::string& alt, int w, i
       esc(src), esc(alt), w, h, extra, esc(caption));
 }
 
+/// Image warps: the pair with the lowest finite PSNR, named (the run report shows images).
+std::string worstImagePairHtml(const ValidationResult& r) {
+  std::vector<const PairValidation*> ok;
+  for (const PairValidation& p : r.pairs) {
+    if (isOk(p)) ok.push_back(&p);
+  }
+  const HeadlineStat headline = headlineStat(r.product);
+  const double worst = worstOf(ok, headline);
+  for (const PairValidation* p : ok) {
+    if (pairStat(*p, headline.name) != worst) continue;
+    return fmt::format(
+        "<p class=\"facts\">Pair {:06d}-{:06d} (offset {}) has the lowest PSNR: {} dB "
+        "(covisible {} dB, disoccluded {} dB; SSIM {}; holes {}){}.</p>\n",
+        p->base, p->target, p->target - p->base, fixedText(worst, 2),
+        fixedText(pairStat(*p, "image_psnr_db_covisible"), 2),
+        fixedText(pairStat(*p, "image_psnr_db_disoccluded"), 2),
+        fixedText(pairStat(*p, "image_ssim"), 4), fixedText(pairStat(*p, "image_hole_frac"), 4),
+        p->file.empty() ? "" : fmt::format(", from {}", esc(p->file)));
+  }
+  return "<p class=\"facts\">No judged pair has a finite PSNR (an exact image has +inf).</p>\n";
+}
+
 std::string worstPairHtml(const ValidationResult& r, bool images) {
+  if (r.product == WarpProduct::kImage) return worstImagePairHtml(r);
   if (!r.worst) return "<p class=\"facts\">No judged pair has a finite noc mean error.</p>\n";
   const WorstPair& worst = *r.worst;
   const PairValidation& pair = r.pairs[size_t(worst.pairIndex)];
@@ -280,16 +370,14 @@ std::string worstPairHtml(const ValidationResult& r, bool images) {
 std::string chartsHtml(const ValidationResult& r) {
   std::string h = "<div class=\"charts\">\n";
   h += figure(offsetPlot(r),
-              "Mean endpoint error of the judged pairs against the frame offset k \u2212 b: the "
-              "mean over the pairs at that offset and the worst of them (noc), and the mean over "
-              "all pixels with a truth (all).");
+              "The judged pairs against the frame offset k \u2212 b: the mean over the pairs at "
+              "that offset for each pixel set, and the worst pair there.");
   std::string still;
   for (int dof = 0; dof < 6; ++dof) {
     if (const auto plot = dofPlot(r, dof)) {
       h += figure(*plot,
-                  fmt::format("Each judged pair's noc mean endpoint error against the magnitude "
-                              "of its {} component.",
-                              kDofAxes[dof].name));
+                  fmt::format("Each judged pair's {} against the magnitude of its {} component.",
+                              headlineStat(r.product).name, kDofAxes[dof].name));
     } else {
       still += fmt::format("{}{}", still.empty() ? "" : ", ", kDofAxes[dof].name);
     }
