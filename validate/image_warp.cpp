@@ -51,11 +51,6 @@ float srgbToLinear(double v) {
   return float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
 }
 
-/// The encoded value of a sample in [0, 1]: for integer files exactly code / max (the
-/// normalised float can be an ulp off), else as read.
-double encodedValue(float sample, double integerMax) {
-  return integerMax > 0 ? std::round(double(sample) * integerMax) / integerMax : double(sample);
-}
 
 /// Which source channel feeds each of R, G, B: named R, G, B first, else the first three
 /// non-alpha channels, grey replicated.
@@ -77,11 +72,32 @@ std::array<int, 3> colourChannels(const ImageFloat& image) {
   return {grey, grey, grey};
 }
 
+/// The linear value of an encoded one (see readWarpedImage).
+float decode(double v, Transfer transfer, double gamma) {
+  return transfer == Transfer::kSrgb    ? srgbToLinear(v)
+         : transfer == Transfer::kGamma ? float(std::pow(v, gamma))
+                                        : float(v);
+}
+
+/// For files of 8- or 16-bit codes, the linear value of every code (a table lookup instead of
+/// a pow per sample: decoding a PNG costs about as much as reading it otherwise); empty for
+/// others.
+std::vector<float> decodeTable(const ImageFloat& image, Transfer transfer) {
+  std::vector<float> table;
+  if (!(image.integerMax > 0 && image.integerMax <= 65535)) return table;
+  table.resize(size_t(image.integerMax) + 1);
+  for (size_t code = 0; code < table.size(); ++code) {
+    table[code] = decode(double(code) / image.integerMax, transfer, double(image.gamma));
+  }
+  return table;
+}
+
 }  // namespace
 
 WarpedImage readWarpedImage(const std::string& file) {
   const ImageFloat image = readImageFloat(file);
   const Transfer transfer = transferOf(image, file);
+  const std::vector<float> table = decodeTable(image, transfer);
   const std::array<int, 3> rgb = colourChannels(image);
   const bool alpha = image.alphaChannel >= 0 && image.alphaChannel < image.channels;
   WarpedImage out;
@@ -94,10 +110,10 @@ WarpedImage readWarpedImage(const std::string& file) {
     const float* src = &image.pixels[k * size_t(image.channels)];
     float* dst = &out.pixels[k * size_t(out.channels)];
     for (size_t c = 0; c < 3; ++c) {
-      const double v = encodedValue(src[rgb[c]], image.integerMax);
-      dst[c] = transfer == Transfer::kSrgb    ? srgbToLinear(v)
-               : transfer == Transfer::kGamma ? float(std::pow(v, double(image.gamma)))
-                                              : float(v);
+      const float v = src[rgb[c]];
+      // Integer codes exactly (the normalised float can be an ulp off code / max).
+      dst[c] = table.empty() ? decode(double(v), transfer, double(image.gamma))
+                             : table[size_t(std::lround(double(v) * image.integerMax))];
     }
     if (alpha) dst[3] = src[image.alphaChannel];
   }
