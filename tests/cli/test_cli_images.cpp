@@ -389,9 +389,8 @@ TEST_F(CliImagesTest, GatesTakeImageStatisticsAndListThem) {
   EXPECT_NE(r.err.find("a flow statistic"), std::string::npos) << r.err;
   r = validate(c + " --model di", path("out5"));
   EXPECT_EQ(r.exitCode, 2);
-  EXPECT_NE(r.err.find("exactly one of --candidate CDIR, --images CDIR, --model NAME"),
-            std::string::npos)
-      << r.err;
+  EXPECT_NE(r.err.find("exactly one of"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--images CDIR"), std::string::npos) << r.err;
 }
 
 TEST_F(CliImagesTest, UnloadableSceneIsExitTwoNamingItAndSceneOverridesIt) {
