@@ -29,8 +29,8 @@ std::vector<uint8_t> covisibleFromBase(const Scene& scene, const Camera& base, c
   const glm::dmat3 worldFromTarget(target.worldFromCamera);
   for (size_t s = 0; s < sky.size(); ++s) {
     const size_t k = sky[s];
-    const glm::dvec3 d = target.directionAt(double(k % size_t(in.width)) + 0.5,
-                                            double(k / size_t(in.width)) + 0.5);
+    const glm::dvec3 d =
+        target.directionAt(double(k % size_t(in.width)) + 0.5, double(k / size_t(in.width)) + 0.5);
     directions[s] = glm::vec3(glm::normalize(worldFromTarget * d) * kSkyReachM);
   }
   std::vector<float> tHit(sky.size());

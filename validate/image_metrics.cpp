@@ -128,14 +128,14 @@ std::vector<double> clampedLuminance(std::span<const float> rgb, int channels) {
   for (size_t k = 0; k < n; ++k) {
     const float* p = &rgb[k * size_t(channels)];
     // BT.709 / sRGB primaries' luminance weights (ITU-R BT.709-6, item 3.2).
-    y[k] = finite3(p) ? 0.2126 * clamp01(p[0]) + 0.7152 * clamp01(p[1]) + 0.0722 * clamp01(p[2])
-                      : 0.0;
+    y[k] =
+        finite3(p) ? 0.2126 * clamp01(p[0]) + 0.7152 * clamp01(p[1]) + 0.0722 * clamp01(p[2]) : 0.0;
   }
   return y;
 }
 
-std::vector<std::pair<double, size_t>> ssimSums(std::span<const double> a, std::span<const double> b,
-                                                int width, int height,
+std::vector<std::pair<double, size_t>> ssimSums(std::span<const double> a,
+                                                std::span<const double> b, int width, int height,
                                                 std::span<const uint8_t> holes,
                                                 std::span<const uint8_t> sets, int setCount) {
   const size_t n = size_t(width) * size_t(height);
@@ -193,7 +193,8 @@ ImageMetrics compareImages(const WarpedImage& candidate, std::span<const float> 
   // Squared errors summed per row (rows in parallel), then rows in order: deterministic.
   const int width = candidate.width, height = candidate.height;
   std::vector<std::array<double, 3>> rowSq(static_cast<size_t>(height));
-  std::vector<std::array<size_t, 6>> rowCounts(static_cast<size_t>(height));  // pixels, holes per set
+  std::vector<std::array<size_t, 6>> rowCounts(
+      static_cast<size_t>(height));  // pixels, holes per set
   tbb::parallel_for(0, height, [&](int j) {
     std::array<double, 3> sq{};
     std::array<size_t, 6> counts{};

@@ -44,10 +44,10 @@ inline constexpr float kHoleAlpha = 0.5f;
 /// The metrics of one pixel set.
 struct ImageSetStats {
   double psnrDb = NAN, ssim = NAN, holeFrac = NAN;
-  double mse = NAN;        ///< the MSE behind psnrDb (finite where psnrDb is +inf)
-  size_t pixels = 0;       ///< pixels of the set
-  size_t holes = 0;        ///< of which holes
-  size_t ssimPixels = 0;   ///< non-hole pixels of the set with a full window inside the image
+  double mse = NAN;       ///< the MSE behind psnrDb (finite where psnrDb is +inf)
+  size_t pixels = 0;      ///< pixels of the set
+  size_t holes = 0;       ///< of which holes
+  size_t ssimPixels = 0;  ///< non-hole pixels of the set with a full window inside the image
 };
 
 /// The pixel sets, in column order.
@@ -69,8 +69,8 @@ std::vector<double> clampedLuminance(std::span<const float> rgb, int channels);
 /// are not holes (`holes` 1 = hole, empty = none) and have a full window inside the image,
 /// split by `sets` (per pixel the index of its set among `setCount`; empty = every pixel in set
 /// 0). Per set: .first = Σ SSIM, .second = count. Deterministic for any thread count.
-std::vector<std::pair<double, size_t>> ssimSums(std::span<const double> a, std::span<const double> b,
-                                                int width, int height,
+std::vector<std::pair<double, size_t>> ssimSums(std::span<const double> a,
+                                                std::span<const double> b, int width, int height,
                                                 std::span<const uint8_t> holes,
                                                 std::span<const uint8_t> sets, int setCount);
 

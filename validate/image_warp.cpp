@@ -51,7 +51,6 @@ float srgbToLinear(double v) {
   return float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
 }
 
-
 /// Which source channel feeds each of R, G, B: named R, G, B first, else the first three
 /// non-alpha channels, grey replicated.
 std::array<int, 3> colourChannels(const ImageFloat& image) {
@@ -152,9 +151,7 @@ class ImageDirWarp : public Warp {
     const std::string n = fs::path(dir_).filename().string();
     return n.empty() || n == "." || n == ".." ? "images" : n;
   }
-  std::string description() const override {
-    return fmt::format("warped images from {}", dir_);
-  }
+  std::string description() const override { return fmt::format("warped images from {}", dir_); }
   WarpProduct product() const override { return WarpProduct::kImage; }
 
   /// One scan of the directory: for every stem the one file with an image extension; a second

@@ -67,10 +67,10 @@ const Pair& pairAt(int width, int height) {
   p->targetFrame = render(scene, p->target);
   p->candidate = WarpedImage{width, height, 3, p->baseFrame.rgb};
   p->covisible = covisibleFromBase(scene, p->base, p->target, p->targetFrame.depth);
-  const std::string stem = (std::filesystem::temp_directory_path() /
-                            ("bench_image_metrics_" + std::to_string(::getpid()) + "_" +
-                             std::to_string(width)))
-                               .string();
+  const std::string stem =
+      (std::filesystem::temp_directory_path() /
+       ("bench_image_metrics_" + std::to_string(::getpid()) + "_" + std::to_string(width)))
+          .string();
   p->exrFile = stem + ".exr";
   p->pngFile = stem + ".png";
   const ExrChannelOut channels[] = {{"B", ExrSampleType::Float, p->baseFrame.rgb.data() + 2, {}, 3},
@@ -78,17 +78,16 @@ const Pair& pairAt(int width, int height) {
                                     {"R", ExrSampleType::Float, p->baseFrame.rgb.data(), {}, 3}};
   writeExrChannels(p->exrFile, width, height, {}, channels);
   std::vector<uint8_t> encoded(p->baseFrame.rgb.size());
-  std::transform(p->baseFrame.rgb.begin(), p->baseFrame.rgb.end(), encoded.begin(),
-                 linearToSrgb8);
+  std::transform(p->baseFrame.rgb.begin(), p->baseFrame.rgb.end(), encoded.begin(), linearToSrgb8);
   writeImage8(p->pngFile, width, height, 3, encoded.data());
   slot = std::move(p);
   return *slot;
 }
 
 void perPixel(benchmark::State& state, int width, int height) {
-  state.counters["ns_per_px"] = benchmark::Counter(
-      double(state.iterations()) * double(width) * double(height) * 1e-9,
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_px"] =
+      benchmark::Counter(double(state.iterations()) * double(width) * double(height) * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_CompareImages(benchmark::State& state) {

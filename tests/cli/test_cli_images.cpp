@@ -119,8 +119,8 @@ class CliImagesTest : public test::ScratchDirTest {
     scene_ = new Scene(Scene::load((*root_ / "scene.json").string()));
     for (const char* name : {"path", "yaw"}) {
       const std::string pathFile = (*root_ / (std::string(name) + ".json")).string();
-      const CameraPath path = loadCameraPath(
-          pathFile, [&](double x, double y) { return scene_->terrainHeight(x, y); });
+      const CameraPath path =
+          loadCameraPath(pathFile, [&](double x, double y) { return scene_->terrainHeight(x, y); });
       DatasetOptions options;
       options.refresh = 3;
       options.models = {"gt"};
@@ -144,8 +144,8 @@ class CliImagesTest : public test::ScratchDirTest {
 
   test::RunResult validate(const std::string& args, const std::string& out,
                            const char* ds = "path") const {
-    return test::runWarpcheck(
-        "validate '" + datasetDir(ds) + "' " + args + " --out '" + out + "'", dir_);
+    return test::runWarpcheck("validate '" + datasetDir(ds) + "' " + args + " --out '" + out + "'",
+                              dir_);
   }
 
   /// For every pair, `make(target frame, base frame)` written as CDIR/BBBBBB-KKKKKK.exr.
@@ -218,16 +218,17 @@ TEST_F(CliImagesTest, TheRayTracedTargetItselfIsPerfect) {
 
 TEST_F(CliImagesTest, OnePixelShiftGivesThePsnrComputedByHand) {
   // The target moved one pixel right; column 0 has no source and is a hole (alpha 0).
-  const fs::path cdir = writeCandidates("shift", [](const fs::path& f, const Frame& t, const Frame&) {
-    std::vector<float> rgba(size_t(t.width * t.height * 4));
-    for (int j = 0; j < t.height; ++j)
-      for (int i = 0; i < t.width; ++i) {
-        const size_t k = size_t(j * t.width + i), src = k - (i > 0 ? 1 : 0);
-        for (size_t c = 0; c < 3; ++c) rgba[4 * k + c] = t.rgb[3 * src + c];
-        rgba[4 * k + 3] = i > 0 ? 1.0f : 0.0f;
-      }
-    writeFloatImage(f, t.width, t.height, 4, rgba);
-  });
+  const fs::path cdir =
+      writeCandidates("shift", [](const fs::path& f, const Frame& t, const Frame&) {
+        std::vector<float> rgba(size_t(t.width * t.height * 4));
+        for (int j = 0; j < t.height; ++j)
+          for (int i = 0; i < t.width; ++i) {
+            const size_t k = size_t(j * t.width + i), src = k - (i > 0 ? 1 : 0);
+            for (size_t c = 0; c < 3; ++c) rgba[4 * k + c] = t.rgb[3 * src + c];
+            rgba[4 * k + 3] = i > 0 ? 1.0f : 0.0f;
+          }
+        writeFloatImage(f, t.width, t.height, 4, rgba);
+      });
   const std::string out = path("out");
   const test::RunResult r = validate("--images '" + cdir.string() + "'", out);
   ASSERT_EQ(r.exitCode, 0) << r.err;
@@ -279,15 +280,17 @@ TEST_F(CliImagesTest, EightBitSrgbPngIsDecodedToLinearLight) {
 
 TEST_F(CliImagesTest, TranslationSplitsIntoCovisibleAndDisoccludedMixingToAll) {
   // The base frame itself as the "warp": wrong everywhere, worse where disoccluded.
-  const fs::path cdir = writeCandidates("base", [](const fs::path& f, const Frame&, const Frame& b) {
-    writeFloatImage(f, b.width, b.height, 3, b.rgb);
-  });
+  const fs::path cdir =
+      writeCandidates("base", [](const fs::path& f, const Frame&, const Frame& b) {
+        writeFloatImage(f, b.width, b.height, 3, b.rgb);
+      });
   const std::string out = path("out");
   ASSERT_EQ(validate("--images '" + cdir.string() + "'", out).exitCode, 0);
   const nlohmann::json j = nlohmann::json::parse(test::readText(out + "/results.json"));
   for (const auto& pair : j["pairs"]) {
     const auto& s = pair["image_sets"];
-    const double nc = s["covisible"]["pixels"].get<double>() - s["covisible"]["holes"].get<double>();
+    const double nc =
+        s["covisible"]["pixels"].get<double>() - s["covisible"]["holes"].get<double>();
     const double nd =
         s["disoccluded"]["pixels"].get<double>() - s["disoccluded"]["holes"].get<double>();
     ASSERT_GT(nd, 0);
@@ -370,17 +373,18 @@ TEST_F(CliImagesTest, TwoImagesForOnePairAreAnInputErrorNamingBoth) {
 }
 
 TEST_F(CliImagesTest, GatesTakeImageStatisticsAndListThem) {
-  const fs::path cdir = writeCandidates("gate", [](const fs::path& f, const Frame&, const Frame& b) {
-    writeFloatImage(f, b.width, b.height, 3, b.rgb);
-  });
+  const fs::path cdir =
+      writeCandidates("gate", [](const fs::path& f, const Frame&, const Frame& b) {
+        writeFloatImage(f, b.width, b.height, 3, b.rgb);
+      });
   const std::string c = "--images '" + cdir.string() + "'";
   test::RunResult r = validate(c + " --fail-below image_psnr_db=30", path("out1"));
   EXPECT_EQ(r.exitCode, 1) << r.err;
   EXPECT_NE(r.err.find("image_psnr_db < 30"), std::string::npos) << r.err;
-  EXPECT_EQ(validate(c + " --fail-below image_psnr_db=1 --fail-above image_hole_frac=0",
-                     path("out2"))
-                .exitCode,
-            0);
+  EXPECT_EQ(
+      validate(c + " --fail-below image_psnr_db=1 --fail-above image_hole_frac=0", path("out2"))
+          .exitCode,
+      0);
   r = validate(c + " --fail-below image_psnr=30", path("out3"));
   EXPECT_EQ(r.exitCode, 2);
   EXPECT_NE(r.err.find("image_ssim_disoccluded"), std::string::npos) << r.err;
@@ -420,10 +424,10 @@ TEST_F(CliImagesTest, ResultsAreIdenticalForOneAndTwoThreads) {
   });
   const std::string c = "--images '" + cdir.string() + "'";
   for (const char* threads : {"1", "2"}) {
-    const test::RunResult r = test::runWarpcheck(
-        fmt::format("--threads {} validate '{}' {} --out '{}'", threads, datasetDir(), c,
-                    path(std::string("t") + threads)),
-        dir_);
+    const test::RunResult r =
+        test::runWarpcheck(fmt::format("--threads {} validate '{}' {} --out '{}'", threads,
+                                       datasetDir(), c, path(std::string("t") + threads)),
+                           dir_);
     ASSERT_EQ(r.exitCode, 0) << r.err;
   }
   EXPECT_EQ(test::readText(path("t1") + "/pairs.csv"), test::readText(path("t2") + "/pairs.csv"));
