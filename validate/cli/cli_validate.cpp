@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/staged_directory.h>
 #include <warpcheck/validate/report/validation_writer.h>
 #include <warpcheck/validate/image_warp.h>
 #include <warpcheck/validate/validation.h>
@@ -102,6 +103,8 @@ void runValidate(const ValidateArgs& args) {
   const std::string out =
       args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
   checkValidationOut(out);
+  // Made before the work so that an OUT of foreign files is refused before any pair is judged.
+  StagedDirectory staged(out, "--out", validationEntries());
 
   ProgressLine progress(fmt::format("validate [{}]", warp->name()));
   ValidationOptions options;
@@ -115,9 +118,12 @@ void runValidate(const ValidateArgs& args) {
       options);
   progress.finish();
   const GateVerdict verdict = checkGates(result, gates);
-  writeValidation(out, result, gates, verdict);
+  writeValidationFiles(staged.path(), result, gates, verdict,
+                       args.noReport ? ValidationReport::kNo : ValidationReport::kYes);
+  staged.commit();
   cli::reportOutput(out + "/pairs.csv");
   cli::reportOutput(out + "/results.json");
+  if (!args.noReport) cli::reportOutput(out + "/report/index.html");
 
   fmt::print("{}: {} pairs: {} ok, {} missing, {} failed; {}\n", warp->name(),
              result.pairs.size(), result.ok, result.missing, result.failed, headline(result));
@@ -147,7 +153,8 @@ void addValidateCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "validate",
       "Judge a warp on every pair of a dataset (written by `warpcheck dataset`) against the "
-      "exact ground truth; writes OUT/pairs.csv and OUT/results.json. Exit 1 when a "
+      "exact ground truth; writes OUT/pairs.csv, OUT/results.json and the HTML report "
+      "OUT/report/index.html. Exit 1 when a "
       "--fail-above/--fail-below bound is crossed (or, with --require-all, a pair is missing "
       "or failed)");
   cmd->add_option("dataset", args->dataset, "Dataset directory (holds dataset.json)")->required();
@@ -187,7 +194,7 @@ void addValidateCommand(CLI::App& app) {
       "--require-all", args->requireAll,
       "Exit 1 if any pair is missing or failed (otherwise they are reported and counted)");
   cmd->add_flag("--no-report", args->noReport,
-                "Write only pairs.csv and results.json (no HTML report)");
+                "Write only pairs.csv and results.json (no OUT/report/)");
   cmd->callback([args] { runValidate(*args); });
 }
 
