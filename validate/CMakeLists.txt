@@ -3,14 +3,25 @@
 warpcheck_library(validate HEADER_DIR validate
   HEADERS
     experiment.h experiment_runner.h gain.h metrics.h refresh_predictor.h run_metadata.h
-    sequence.h validation.h warp.h
+    sequence.h validation.h warp.h subprocess_warp.h plugin_warp.h warp_plugin.h
   SOURCES
     experiment.cpp experiment_runner.cpp gain.cpp metrics.cpp refresh_predictor.cpp
-    run_metadata.cpp sequence.cpp validation.cpp warp.cpp
-  PUBLIC warpcheck::flow)
+    run_metadata.cpp sequence.cpp validation.cpp warp.cpp subprocess_warp.cpp plugin_warp.cpp
+  PUBLIC warpcheck::flow
+  PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(warpcheck_validate PRIVATE
   WARPCHECK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
   WARPCHECK_INSTALLED_SCENES_DIR="${CMAKE_INSTALL_FULL_DATADIR}/warpcheck/scenes")
+
+# What a `--plugin` needs and nothing else: the C header <warpcheck/validate/warp_plugin.h>
+# (installed with the library's headers above), as warpcheck::warp_plugin.
+add_library(warpcheck_warp_plugin INTERFACE)
+add_library(warpcheck::warp_plugin ALIAS warpcheck_warp_plugin)
+set_target_properties(warpcheck_warp_plugin PROPERTIES EXPORT_NAME warp_plugin)
+target_include_directories(warpcheck_warp_plugin INTERFACE
+  $<BUILD_INTERFACE:${WARPCHECK_BUILD_INCLUDE_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+install(TARGETS warpcheck_warp_plugin EXPORT warpcheckTargets)
 
 add_subdirectory(report)
 add_subdirectory(cli)

@@ -129,6 +129,7 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
     result.ok += slot->status == WarpStatus::kOk;
     result.missing += slot->status == WarpStatus::kMissing;
     result.failed += slot->status == WarpStatus::kFailed;
+    result.timeout += slot->status == WarpStatus::kTimeout;
     result.pairs.push_back(std::move(*slot));
   }
   return result;

@@ -31,7 +31,7 @@ struct ValidationResult {
   std::string dataset;  ///< the dataset directory
   std::string candidateName, candidateDescription;
   std::vector<PairValidation> pairs;  ///< dataset order
-  int ok = 0, missing = 0, failed = 0;
+  int ok = 0, missing = 0, failed = 0, timeout = 0;
 };
 
 /// Warps and judges every pair of `dataset`, in parallel over pairs (TBB); the result does not

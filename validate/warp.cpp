@@ -27,6 +27,8 @@ const char* warpStatusName(WarpStatus status) {
       return "missing";
     case WarpStatus::kFailed:
       return "failed";
+    case WarpStatus::kTimeout:
+      return "timeout";
   }
   return "failed";
 }

@@ -35,8 +35,9 @@ WarpInput pairWarpInput(const DatasetIndex& dataset, int pairIndex, const Frame&
 
 /// Outcome of one pair. `ok` carries a flow field (target − source in pixels at the base pixel,
 /// NaN = no estimate); `missing` means the warp has nothing for the pair; `failed` means it tried
-/// and could not (unreadable file), with a message.
-enum class WarpStatus { kOk, kMissing, kFailed };
+/// and could not (unreadable file, a program that failed, a plugin error), with a message;
+/// `timeout` means a program ran past its time limit (validate/subprocess_warp.h).
+enum class WarpStatus { kOk, kMissing, kFailed, kTimeout };
 const char* warpStatusName(WarpStatus status);
 
 /// What a warp produces: a flow field (judged against the true flow) or a warped image (the base

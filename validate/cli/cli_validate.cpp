@@ -3,13 +3,18 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+#include <warpcheck/validate/plugin_warp.h>
 #include <warpcheck/validate/report/validation_writer.h>
+#include <warpcheck/validate/subprocess_warp.h>
 #include <warpcheck/validate/validation.h>
 #include <warpcheck/validate/warp.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,9 +30,51 @@ constexpr int kExitValidationFailed = 1;
 
 struct ValidateArgs {
   std::string dataset, candidate, exrModel, model, out;
+  std::string command, outExt = ".flo", plugin, pluginConfig;
+  double timeoutS = 60;
+  int jobs = 0;  ///< 0: as many as warpcheck has threads
   std::vector<std::string> failAbove, failBelow;
   bool requireAll = false, noReport = false;
 };
+
+/// warpcheck's worker threads (--threads, or all cores).
+int workerThreads() {
+  return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
+/// A message on one line (a program's stderr tail has several).
+std::string oneLine(std::string text) {
+  for (char& c : text) {
+    if (c == '\n') c = '|';
+  }
+  return text;
+}
+
+/// The one warp the arguments choose (--candidate, --model, --command or --plugin).
+std::unique_ptr<Warp> chooseWarp(const ValidateArgs& args) {
+  const int chosen = !args.candidate.empty() + !args.model.empty() + !args.command.empty() +
+                     !args.plugin.empty();
+  if (chosen != 1) {
+    throw InputError("", "--candidate/--model/--command/--plugin",
+                     "give exactly one of --candidate CDIR, --model NAME, --command CMD, "
+                     "--plugin LIB.so");
+  }
+  if (!args.exrModel.empty() && args.candidate.empty()) {
+    throw InputError("", "--exr-model", "applies to --candidate only");
+  }
+  if (!args.pluginConfig.empty() && args.plugin.empty()) {
+    throw InputError("", "--plugin-config", "applies to --plugin only");
+  }
+  if (!args.candidate.empty()) return makeCandidateDirWarp(args.candidate, args.exrModel);
+  if (!args.model.empty()) return makeModelWarp(args.model);
+  if (!args.plugin.empty()) return makePluginWarp(args.plugin, args.pluginConfig);
+  SubprocessWarpOptions options;
+  options.command = args.command;
+  options.outExt = args.outExt;
+  options.timeoutS = args.timeoutS;
+  options.jobs = args.jobs > 0 ? args.jobs : workerThreads();
+  return makeSubprocessWarp(options);
+}
 
 void runValidate(const ValidateArgs& args) {
   // Everything cheap is checked before any pair is read (docs/design.md §8): gates, the choice
@@ -35,25 +82,28 @@ void runValidate(const ValidateArgs& args) {
   std::vector<Gate> gates;
   for (const std::string& g : args.failAbove) gates.push_back(parseGate(g, true, "--fail-above"));
   for (const std::string& g : args.failBelow) gates.push_back(parseGate(g, false, "--fail-below"));
-  if (args.candidate.empty() == args.model.empty()) {
-    throw InputError("", "--candidate/--model",
-                     "give exactly one of --candidate CDIR, --model NAME");
+  if ((args.outExt != ".flo" || args.jobs != 0) && args.command.empty()) {
+    throw InputError("", "--out-ext/--jobs", "apply to --command only");
   }
-  if (!args.exrModel.empty() && args.candidate.empty()) {
-    throw InputError("", "--exr-model", "applies to --candidate only");
-  }
-  std::unique_ptr<Warp> warp = args.candidate.empty()
-                                   ? makeModelWarp(args.model)
-                                   : makeCandidateDirWarp(args.candidate, args.exrModel);
+  std::unique_ptr<Warp> warp = chooseWarp(args);
   const DatasetIndex dataset = readDatasetIndex(args.dataset);
   const std::string out =
       args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
   checkValidationOut(out);
 
   ProgressLine progress(fmt::format("validate [{}]", warp->name()));
-  const ValidationResult result = validateDataset(dataset, *warp, [&progress](int done, int total) {
-    progress.setTotal(total);
-    progress.update(done);
+  // --jobs programs at once need as many threads to wait on them: raised for this run (never
+  // above an explicit --threads, the smaller limit wins).
+  const int concurrency = std::max(workerThreads(), args.jobs);
+  std::optional<tbb::global_control> moreThreads;
+  if (concurrency > workerThreads())
+    moreThreads.emplace(tbb::global_control::max_allowed_parallelism, size_t(concurrency));
+  tbb::task_arena arena(concurrency);
+  const ValidationResult result = arena.execute([&] {
+    return validateDataset(dataset, *warp, [&progress](int done, int total) {
+      progress.setTotal(total);
+      progress.update(done);
+    });
   });
   progress.finish();
   const GateVerdict verdict = checkGates(result, gates);
@@ -65,8 +115,9 @@ void runValidate(const ValidateArgs& args) {
   for (const PairValidation& p : result.pairs) {
     if (p.status == WarpStatus::kOk) worstNoc = std::max(worstNoc, pairStat(p, "noc_mean_px"));
   }
-  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed; largest noc mean EPE {} px\n",
-             warp->name(), result.pairs.size(), result.ok, result.missing, result.failed,
+  fmt::print(
+      "{}: {} pairs: {} ok, {} missing, {} failed, {} timeout; largest noc mean EPE {} px\n",
+      warp->name(), result.pairs.size(), result.ok, result.missing, result.failed, result.timeout,
              worstNoc < 0 ? std::string("n/a") : fmt::format("{}", worstNoc));
   std::fflush(stdout);
   if (verdict.crossed) {
@@ -77,10 +128,10 @@ void runValidate(const ValidateArgs& args) {
     for (const PairValidation& p : result.pairs) {
       if (p.status == WarpStatus::kOk) continue;
       fmt::print(stderr,
-                 "warpcheck: validation failed: --require-all: {} missing, {} failed; first "
-                 "{:06d}-{:06d} {}: {}\n",
-                 result.missing, result.failed, p.base, p.target, warpStatusName(p.status),
-                 p.message);
+                 "warpcheck: validation failed: --require-all: {} missing, {} failed, {} "
+                 "timeout; first {:06d}-{:06d} {}: {}\n",
+                 result.missing, result.failed, result.timeout, p.base, p.target,
+                 warpStatusName(p.status), oneLine(p.message));
       break;
     }
     throw cli::ExitWithStatus(kExitValidationFailed);
@@ -107,9 +158,33 @@ void addValidateCommand(CLI::App& app) {
   cmd->add_option(
       "--model", args->model,
       "Judge one of warpcheck's models instead: di, di-incremental, lf, lf-incremental");
+  cmd->add_option(
+      "--command", args->command,
+      "Run a program per pair (any language; no shell unless you write sh -c '...'), e.g. "
+      "'python3 warp.py {base_exr} {target_json} {out}'. Placeholders: {base_exr} the base "
+      "frame EXR (R,G,B, Z), {target_json} a file with base, target, intrinsics, "
+      "world_from_base, world_from_target, p, time_s, {out} where to write the result (its "
+      "extension is --out-ext), {base} {target} frame numbers, {pair} BBBBBB-KKKKKK, {dataset} "
+      "the dataset directory; {{ }} are literal braces. Words split like a shell: '...' and "
+      "\"...\" quote, \\ escapes; no globs, no variables");
+  cmd->add_option("--out-ext", args->outExt,
+                  "With --command: the extension of {out}: a flow format (.flo .exr .png .npy "
+                  ".pfm) or a warped image (.tif .tiff .hdr .jpg .jpeg .bmp .tga .ppm)");
+  cmd->add_option("--timeout-s", args->timeoutS,
+                  "With --command: seconds a pair's program may run; then it is killed with its "
+                  "process group and the pair is 'timeout'");
+  cmd->add_option("--jobs", args->jobs,
+                  "With --command: programs run at once (default: warpcheck's threads); results "
+                  "do not depend on it")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--plugin", args->plugin,
+                  "Load a warp from a shared library with the C ABI of "
+                  "<warpcheck/validate/warp_plugin.h> (docs/validate-your-warp.md)");
+  cmd->add_option("--plugin-config", args->pluginConfig,
+                  "With --plugin: text passed to warpcheck_plugin_create");
   cmd->add_option("--out", args->out,
                   "Output directory (default DATASET/validation/<candidate name>; the "
-                  "candidate directory's name, or model-<NAME>)");
+                  "candidate directory's name, model-<NAME>, command-<PROGRAM> or plugin-<LIB>)");
   cmd->add_option("--fail-above", args->failAbove,
                   "STAT=VALUE: exit 1 if STAT > VALUE on any judged pair (STAT e.g. noc_mean_px, "
                   "all_p95_px; <all|noc>_<mean_px|rms_px|max_px|p50_px|p95_px|p99_px|over05_frac|"

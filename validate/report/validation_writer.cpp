@@ -79,6 +79,7 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
   summary["ok"] = result.ok;
   summary["missing"] = result.missing;
   summary["failed"] = result.failed;
+  summary["timeout"] = result.timeout;
   nlohmann::ordered_json stats;
   for (const std::string& name : gateStatNames()) {
     double sum = 0, lo = INFINITY, hi = -INFINITY;
