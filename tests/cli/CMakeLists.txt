@@ -3,3 +3,10 @@ warpcheck_test(test_progress warpcheck_cli test_progress.cpp)
 warpcheck_test(test_cli_validate warpcheck::report test_cli_validate.cpp)
 warpcheck_test(test_cli_hostile_inputs warpcheck::raytrace test_cli_hostile_inputs.cpp)
 warpcheck_test(test_cli_outputs warpcheck::raytrace test_cli_outputs.cpp)
+warpcheck_test(test_cli_validate_adapters warpcheck::report test_cli_validate_adapters.cpp)
+target_compile_definitions(test_cli_validate_adapters PRIVATE
+  WARPCHECK_EXAMPLE_PLUGIN="$<TARGET_FILE:warpcheck_example_plugin>"
+  WARPCHECK_BAD_ABI_PLUGIN="$<TARGET_FILE:warpcheck_plugin_bad_abi>"
+  WARPCHECK_MISSING_WARP_PLUGIN="$<TARGET_FILE:warpcheck_plugin_missing_warp>")
+add_dependencies(test_cli_validate_adapters warpcheck_example_plugin warpcheck_plugin_bad_abi
+                 warpcheck_plugin_missing_warp)
