@@ -247,7 +247,8 @@ TEST_F(CliValidateAdaptersTest, PlaceholdersAndTargetJsonFollowTheContract) {
     EXPECT_EQ(args[6], dsAbs);
     EXPECT_EQ(args[7], "{x}");
 
-    const nlohmann::json j = nlohmann::json::parse(test::readText(seen / (stem + ".json")));
+    const nlohmann::ordered_json j =
+        nlohmann::ordered_json::parse(test::readText(seen / (stem + ".json")));
     std::vector<std::string> keys;
     for (const auto& [key, value] : j.items()) keys.push_back(key);
     EXPECT_EQ(keys, (std::vector<std::string>{"base", "target", "intrinsics", "world_from_base",
