@@ -87,6 +87,13 @@ void runValidate(const ValidateArgs& args) {
     throw InputError("", "--out-ext/--jobs", "apply to --command only");
   }
   std::unique_ptr<Warp> warp = chooseWarp(args);
+  // The engine judges flow only until the image metrics (--images) land: say so instead of a
+  // size error on an empty flow. Remove with the engine's WarpProduct::kImage branch.
+  if (warp->product() == WarpProduct::kImage) {
+    throw InputError("", args.plugin.empty() ? "--out-ext" : "--plugin",
+                     "warped images are not judged by this build yet; write flow (.flo .exr "
+                     ".png .npy .pfm)");
+  }
   const DatasetIndex dataset = readDatasetIndex(args.dataset);
   const std::string out =
       args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
