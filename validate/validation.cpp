@@ -237,6 +237,7 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
     result.ok += slot->status == WarpStatus::kOk;
     result.missing += slot->status == WarpStatus::kMissing;
     result.failed += slot->status == WarpStatus::kFailed;
+    result.timeout += slot->status == WarpStatus::kTimeout;
     result.pairs.push_back(std::move(*slot));
   }
   result.worst = worst.take();
@@ -263,7 +264,7 @@ std::vector<SequenceSummary> sequenceSummaries(const ValidationResult& result) {
     SequenceSummary& s = *it;
     ++s.pairs;
     s.missing += pair.status == WarpStatus::kMissing;
-    s.failed += pair.status != WarpStatus::kMissing && pair.status != WarpStatus::kOk;
+    s.failed += pair.status == WarpStatus::kFailed || pair.status == WarpStatus::kTimeout;
     if (pair.status != WarpStatus::kOk) continue;
     ++s.ok;
     const double v = pairStat(pair, headline.name);

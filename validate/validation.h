@@ -46,7 +46,7 @@ struct ValidationResult {
   WarpProduct product = WarpProduct::kFlow;  ///< which metrics the pairs carry
   std::string sceneFile;  ///< image warps: the scene traced for the covisible split
   std::vector<PairValidation> pairs;  ///< dataset order
-  int ok = 0, missing = 0, failed = 0;
+  int ok = 0, missing = 0, failed = 0, timeout = 0;
   std::optional<WorstPair> worst;  ///< empty when no ok pair has a finite noc mean
 };
 

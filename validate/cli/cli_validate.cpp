@@ -3,9 +3,13 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 #include <warpcheck/raytrace/staged_directory.h>
+#include <warpcheck/validate/plugin_warp.h>
 #include <warpcheck/validate/report/validation_writer.h>
 #include <warpcheck/validate/image_warp.h>
+#include <warpcheck/validate/subprocess_warp.h>
 #include <warpcheck/validate/validation.h>
 #include <warpcheck/validate/warp.h>
 
@@ -30,9 +34,34 @@ constexpr int kExitValidationFailed = 1;
 
 struct ValidateArgs {
   std::string dataset, candidate, images, exrModel, model, out, scene;
+  std::string command, outExt = ".flo", plugin, pluginConfig;
+  double timeoutS = 60;
+  int jobs = 0;  ///< 0: as many as warpcheck has threads
   std::vector<std::string> failAbove, failBelow;
   bool requireAll = false, noReport = false;
 };
+
+/// warpcheck's worker threads (--threads, or all cores).
+int workerThreads() {
+  return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
+/// A message on one line (a program's stderr tail has several).
+std::string oneLine(std::string text) {
+  for (char& c : text) {
+    if (c == '\n') c = '|';
+  }
+  return text;
+}
+
+SubprocessWarpOptions subprocessOptions(const ValidateArgs& args) {
+  SubprocessWarpOptions options;
+  options.command = args.command;
+  options.outExt = args.outExt;
+  options.timeoutS = args.timeoutS;
+  options.jobs = args.jobs > 0 ? args.jobs : workerThreads();
+  return options;
+}
 
 /// One way to give the judged warp: its flag, its usage and how to make it from the flag's value.
 struct WarpSource {
@@ -49,6 +78,9 @@ std::unique_ptr<Warp> chosenWarp(const ValidateArgs& args) {
        [&] { return makeCandidateDirWarp(args.candidate, args.exrModel); }},
       {"--images", "--images CDIR", &args.images, [&] { return makeImageDirWarp(args.images); }},
       {"--model", "--model NAME", &args.model, [&] { return makeModelWarp(args.model); }},
+      {"--command", "--command CMD", &args.command, [&] { return makeSubprocessWarp(subprocessOptions(args)); }},
+      {"--plugin", "--plugin LIB.so", &args.plugin,
+       [&] { return makePluginWarp(args.plugin, args.pluginConfig); }},
   };
   std::vector<std::string> flags, usages;
   const WarpSource* chosen = nullptr;
@@ -64,12 +96,19 @@ std::unique_ptr<Warp> chosenWarp(const ValidateArgs& args) {
     throw InputError("", fmt::format("{}", fmt::join(flags, "/")),
                      fmt::format("give exactly one of {}", fmt::join(usages, ", ")));
   }
-  if (!args.exrModel.empty() && args.candidate.empty()) {
-    throw InputError("", "--exr-model", "applies to --candidate only");
+  // Options of one warp form given with another are mistakes: say so rather than ignore them.
+  const auto onlyWith = [](bool given, bool allowed, const char* option, const char* form) {
+    if (given && !allowed) throw InputError("", option, fmt::format("applies to {} only", form));
+  };
+  onlyWith(!args.exrModel.empty(), !args.candidate.empty(), "--exr-model", "--candidate");
+  onlyWith(!args.pluginConfig.empty(), !args.plugin.empty(), "--plugin-config", "--plugin");
+  if ((args.outExt != ".flo" || args.jobs != 0) && args.command.empty()) {
+    throw InputError("", "--out-ext/--jobs", "apply to --command only");
   }
   std::unique_ptr<Warp> warp = chosen->make();
   if (!args.scene.empty() && warp->product() != WarpProduct::kImage) {
-    throw InputError("", "--scene", "applies to warped images (--images) only");
+    throw InputError("", "--scene", "applies to warped images (--images, or --command/--plugin "
+                     "writing images) only");
   }
   return warp;
 }
@@ -109,13 +148,22 @@ void runValidate(const ValidateArgs& args) {
   ProgressLine progress(fmt::format("validate [{}]", warp->name()));
   ValidationOptions options;
   options.sceneFile = args.scene;
-  const ValidationResult result = validateDataset(
-      dataset, *warp,
-      [&progress](int done, int total) {
-        progress.setTotal(total);
-        progress.update(done);
-      },
-      options);
+  // --jobs programs at once need as many threads to wait on them: raised for this run (never
+  // above an explicit --threads, the smaller limit wins).
+  const int concurrency = std::max(workerThreads(), args.jobs);
+  std::optional<tbb::global_control> moreThreads;
+  if (concurrency > workerThreads())
+    moreThreads.emplace(tbb::global_control::max_allowed_parallelism, size_t(concurrency));
+  tbb::task_arena arena(concurrency);
+  const ValidationResult result = arena.execute([&] {
+    return validateDataset(
+        dataset, *warp,
+        [&progress](int done, int total) {
+          progress.setTotal(total);
+          progress.update(done);
+        },
+        options);
+  });
   progress.finish();
   const GateVerdict verdict = checkGates(result, gates);
   writeValidationFiles(staged.path(), result, gates, verdict,
@@ -125,8 +173,9 @@ void runValidate(const ValidateArgs& args) {
   cli::reportOutput(out + "/results.json");
   if (!args.noReport) cli::reportOutput(out + "/report/index.html");
 
-  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed; {}\n", warp->name(),
-             result.pairs.size(), result.ok, result.missing, result.failed, headline(result));
+  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed, {} timeout; {}\n", warp->name(),
+             result.pairs.size(), result.ok, result.missing, result.failed, result.timeout,
+             headline(result));
   std::fflush(stdout);
   if (verdict.crossed) {
     fmt::print(stderr, "warpcheck: validation failed: {}\n", verdict.summary);
@@ -136,10 +185,10 @@ void runValidate(const ValidateArgs& args) {
     for (const PairValidation& p : result.pairs) {
       if (p.status == WarpStatus::kOk) continue;
       fmt::print(stderr,
-                 "warpcheck: validation failed: --require-all: {} missing, {} failed; first "
-                 "{:06d}-{:06d} {}: {}\n",
-                 result.missing, result.failed, p.base, p.target, warpStatusName(p.status),
-                 p.message);
+                 "warpcheck: validation failed: --require-all: {} missing, {} failed, {} "
+                 "timeout; first {:06d}-{:06d} {}: {}\n",
+                 result.missing, result.failed, result.timeout, p.base, p.target,
+                 warpStatusName(p.status), oneLine(p.message));
       break;
     }
     throw cli::ExitWithStatus(kExitValidationFailed);
@@ -175,9 +224,33 @@ void addValidateCommand(CLI::App& app) {
   cmd->add_option(
       "--model", args->model,
       "Judge one of warpcheck's models instead: di, di-incremental, lf, lf-incremental");
+  cmd->add_option(
+      "--command", args->command,
+      "Run a program per pair (any language; no shell unless you write sh -c '...'), e.g. "
+      "'python3 warp.py {base_exr} {target_json} {out}'. Placeholders: {base_exr} the base "
+      "frame EXR (R,G,B, Z), {target_json} a file with base, target, intrinsics, "
+      "world_from_base, world_from_target, p, time_s, {out} where to write the result (its "
+      "extension is --out-ext), {base} {target} frame numbers, {pair} BBBBBB-KKKKKK, {dataset} "
+      "the dataset directory; {{ }} are literal braces. Words split like a shell: '...' and "
+      "\"...\" quote, \\ escapes; no globs, no variables");
+  cmd->add_option("--out-ext", args->outExt,
+                  "With --command: the extension of {out}: a flow format (.flo .exr .png .npy "
+                  ".pfm) or a warped image (.tif .tiff .hdr .jpg .jpeg .bmp .tga .ppm)");
+  cmd->add_option("--timeout-s", args->timeoutS,
+                  "With --command: seconds a pair's program may run; then it is killed with its "
+                  "process group and the pair is 'timeout'");
+  cmd->add_option("--jobs", args->jobs,
+                  "With --command: programs run at once (default: warpcheck's threads); results "
+                  "do not depend on it")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_option("--plugin", args->plugin,
+                  "Load a warp from a shared library with the C ABI of "
+                  "<warpcheck/validate/warp_plugin.h> (docs/validate-your-warp.md)");
+  cmd->add_option("--plugin-config", args->pluginConfig,
+                  "With --plugin: text passed to warpcheck_plugin_create");
   cmd->add_option("--out", args->out,
                   "Output directory (default DATASET/validation/<candidate name>; the "
-                  "candidate directory's name, or model-<NAME>)");
+                  "candidate directory's name, model-<NAME>, command-<PROGRAM> or plugin-<LIB>)");
   cmd->add_option("--fail-above", args->failAbove,
                   "STAT=VALUE: exit 1 if STAT > VALUE on any judged pair (STAT e.g. noc_mean_px, "
                   "all_p95_px; <all|noc>_<mean_px|rms_px|max_px|p50_px|p95_px|p99_px|over05_frac|"
