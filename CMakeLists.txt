@@ -12,6 +12,7 @@ endif()
 option(WARPCHECK_BUILD_TESTS "Build the test suite" ON)
 option(WARPCHECK_BUILD_BENCH "Build the Google Benchmark binaries" ON)
 option(WARPCHECK_BUILD_FUZZ "Build libFuzzer targets (clang only)" OFF)
+option(WARPCHECK_BUILD_PYTHON "Build the Python package (import warpcheck) when pybind11 is found" ON)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -26,6 +27,9 @@ find_package(TBB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+if(WARPCHECK_BUILD_PYTHON)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/warpcheckFindPython.cmake)
+endif()
 
 # Interface targets for warnings and flags (docs/design.md §9). No -ffast-math: results must be
 # bit-identical across runs and thread counts (docs/design.md §8).

@@ -14,3 +14,6 @@ target_compile_definitions(warpcheck_validate PRIVATE
 
 add_subdirectory(report)
 add_subdirectory(cli)
+if(WARPCHECK_PYTHON_FOUND)
+  add_subdirectory(python)
+endif()
