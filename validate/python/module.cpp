@@ -39,6 +39,7 @@ void setThreads(int threads) {
 /// after `warpcheck: error: `), with the parts as .file, .where and .what.
 void registerInputError(py::module_& m) {
   static py::exception<InputError> type(m, "InputError", PyExc_ValueError);
+  type.attr("__module__") = "warpcheck";
   type.doc() =
       "Bad user input (file, JSON key, array argument): str() is exactly the message the "
       "warpcheck CLI prints after 'warpcheck: error: '; .file, .where and .what hold its parts.";

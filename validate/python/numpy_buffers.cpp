@@ -44,10 +44,11 @@ py::array asArray(const py::handle& value, const char* name, const std::string& 
 
 }  // namespace
 
-FloatImage floatImage(const py::handle& value, const char* name, int channels, int expectRows,
-                      int expectCols) {
-  const std::string expected = fmt::format("a C-contiguous float32 array of shape {}",
-                                           expectedShape(channels, expectRows, expectCols));
+namespace {
+
+/// The checks of floatImage() but the contiguity one; returns the array.
+py::array checkedFloatArray(const py::handle& value, const char* name, int channels,
+                            int expectRows, int expectCols, const std::string& expected) {
   const py::array a = asArray(value, name, expected);
   const int ndim = channels > 0 ? 3 : 2;
   if (a.ndim() != ndim) rejectArray(name, expected, a, fmt::format("it must have {} axes", ndim));
@@ -65,6 +66,16 @@ FloatImage floatImage(const py::handle& value, const char* name, int channels, i
   if (a.dtype().kind() != 'f') {
     rejectArray(name, expected, a, "the dtype must be floating point (float32 is used in place)");
   }
+  return a;
+}
+
+}  // namespace
+
+FloatImage floatImage(const py::handle& value, const char* name, int channels, int expectRows,
+                      int expectCols) {
+  const std::string expected = fmt::format("a C-contiguous float32 array of shape {}",
+                                           expectedShape(channels, expectRows, expectCols));
+  const py::array a = checkedFloatArray(value, name, channels, expectRows, expectCols, expected);
   if (!(a.flags() & py::array::c_style)) {
     // Gathering strided memory silently would hide a full copy of a large image; say so instead.
     rejectArray(name, expected, a, "it is not C-contiguous (pass np.ascontiguousarray(...))");
@@ -100,17 +111,25 @@ py::array_t<uint8_t, py::array::c_style> maskImage(const py::handle& value, cons
 }
 
 FlowField flowFromArray(const py::handle& flow, const char* name, int expectRows, int expectCols) {
-  const FloatImage image = floatImage(flow, name, 2, expectRows, expectCols);
+  // Any strides: the flow is copied into the library's u and v planes anyway, so a strided
+  // array (e.g. the plane view flowArray() returns, or flow[::-1]) costs nothing extra.
+  const std::string expected =
+      fmt::format("a float32 array of shape {} (u, v)", expectedShape(2, expectRows, expectCols));
+  const py::array a = checkedFloatArray(flow, name, 2, expectRows, expectCols, expected);
+  const auto values = py::array_t<float, py::array::forcecast>::ensure(a);
+  if (!values) throw py::error_already_set();
+  const auto uv = values.unchecked<3>();
   FlowField field;
-  field.width = image.cols;
-  field.height = image.rows;
-  const size_t n = field.pixelCount();
-  field.u.resize(n);
-  field.v.resize(n);
-  const float* uv = image.array.data();
-  for (size_t k = 0; k < n; ++k) {
-    field.u[k] = uv[2 * k];
-    field.v[k] = uv[2 * k + 1];
+  field.width = int(a.shape(1));
+  field.height = int(a.shape(0));
+  field.u.resize(field.pixelCount());
+  field.v.resize(field.pixelCount());
+  for (py::ssize_t j = 0; j < uv.shape(0); ++j) {
+    for (py::ssize_t i = 0; i < uv.shape(1); ++i) {
+      const size_t k = size_t(j) * size_t(field.width) + size_t(i);
+      field.u[k] = uv(j, i, 0);
+      field.v[k] = uv(j, i, 1);
+    }
   }
   return field;
 }

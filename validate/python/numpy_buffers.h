@@ -49,7 +49,8 @@ FloatImage floatImage(const py::handle& value, const char* name, int channels, i
 py::array_t<uint8_t, py::array::c_style> maskImage(const py::handle& value, const char* name,
                                                    int rows, int cols);
 
-/// A FlowField from an H × W × 2 (u, v) float array (a copy into the SoA layout), and optional mask.
+/// A FlowField from an H × W × 2 (u, v) floating array of any strides (a copy into the u and v
+/// planes; no mask).
 FlowField flowFromArray(const py::handle& flow, const char* name, int expectRows = 0,
                         int expectCols = 0);
 
