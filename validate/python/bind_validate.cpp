@@ -81,7 +81,9 @@ class PythonWarp : public Warp {
       result = callback_(input.pairIndex, copyImage(input.baseRgb, input.intrinsics, 3),
                          copyImage(input.baseDepth, input.intrinsics, 0));
     } catch (py::error_already_set& e) {
-      // A Python exception fails this pair only; its text is the pair's message.
+      // Ctrl-C and sys.exit() end the whole run, as they would any Python loop.
+      if (e.matches(PyExc_KeyboardInterrupt) || e.matches(PyExc_SystemExit)) throw;
+      // Any other Python exception fails this pair only; its text is the pair's message.
       out.status = WarpStatus::kFailed;
       out.message = py::str(e.value());
       e.restore();
