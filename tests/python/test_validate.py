@@ -65,6 +65,10 @@ def test_an_exception_fails_its_pair_only(dataset, tmp_path):
         written = list(csv.DictReader(f))
     assert [w["status"] for w in written] == [r["status"] for r in rows]
     assert written[1]["candidate_noc_mean_px"] == ""
+    assert (out / "report" / "index.html").is_file()
+    quiet = tmp_path / "quiet"
+    warpcheck.validate(dataset, flaky, out=quiet, report=False)
+    assert sorted(p.name for p in quiet.iterdir()) == ["pairs.csv", "results.json"]
 
 
 def test_a_flow_of_the_wrong_shape_is_an_input_error(dataset):

@@ -139,7 +139,8 @@ py::list pairRows(const ValidationResult& result) {
 }
 
 py::list validatePython(const DatasetIndex& dataset, py::object callback, const std::string& name,
-                        const std::string& description, const std::string& out, int threads) {
+                        const std::string& description, const std::string& out, bool report,
+                        int threads) {
   if (!out.empty()) checkValidationOut(out);
   PythonWarp warp(std::move(callback), name, description);
   ValidationResult result;
@@ -147,7 +148,10 @@ py::list validatePython(const DatasetIndex& dataset, py::object callback, const 
     py::gil_scoped_release release;
     ThreadLimit limit(threads);
     result = validateDataset(dataset, warp);
-    if (!out.empty()) writeValidation(out, result, {}, checkGates(result, {}));
+    if (!out.empty()) {
+      writeValidation(out, result, {}, checkGates(result, {}),
+                      report ? ValidationReport::kYes : ValidationReport::kNo);
+    }
   }
   return pairRows(result);
 }
@@ -204,7 +208,7 @@ void bindValidate(py::module_& m) {
         "docs/design.md §4-5), '<set>_density', '<set>_count' and '<set>_missing': the numbers "
         "of the CSV columns.");
   m.def("_validate", &validatePython, py::arg("dataset"), py::arg("callback"), py::arg("name"),
-        py::arg("description"), py::arg("out"), py::arg("threads") = 0);
+        py::arg("description"), py::arg("out"), py::arg("report") = true, py::arg("threads") = 0);
   m.def("_validation_columns", &validationCsvHeader);
   m.def(
       "run_experiment",

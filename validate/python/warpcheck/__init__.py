@@ -207,7 +207,7 @@ def _as_table(rows):
 
 
 def validate(dataset, fn, out=None, *, name: str = "python", description: str | None = None,
-             threads: int = 0):
+             report: bool = True, threads: int = 0):
     """Runs ``fn(pair) -> flow`` as the user's warp on every pair of ``dataset`` (a
     :class:`Dataset` or its directory) and judges it against the ground truth, the Python form
     of ``warpcheck validate``.
@@ -225,7 +225,8 @@ def validate(dataset, fn, out=None, *, name: str = "python", description: str | 
     Returns one row per pair in dataset order, as a list of dicts (a pandas DataFrame if pandas
     is importable) with the columns of pairs.csv (base, target, offset, status, p_*,
     candidate_<set>_<stat>, candidate_<set>_density; NaN for pairs not ok) and 'message'.
-    With ``out``, writes OUT/pairs.csv and OUT/results.json exactly as the CLI.
+    With ``out``, writes OUT/pairs.csv, OUT/results.json and (unless ``report=False``, the
+    CLI's --no-report) the HTML report OUT/report/ exactly as the CLI.
     """
     if not isinstance(dataset, Dataset):
         dataset = Dataset(dataset)
@@ -236,5 +237,5 @@ def validate(dataset, fn, out=None, *, name: str = "python", description: str | 
         return fn(Pair(dataset, index, base_rgb, base_depth))
 
     rows = _warpcheck._validate(dataset._index, callback, name, description,
-                                "" if out is None else os.fspath(out), threads)
+                                "" if out is None else os.fspath(out), report, threads)
     return _as_table(rows)
