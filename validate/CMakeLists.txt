@@ -27,3 +27,6 @@ install(TARGETS warpcheck_warp_plugin EXPORT warpcheckTargets)
 
 add_subdirectory(report)
 add_subdirectory(cli)
+if(WARPCHECK_PYTHON_FOUND)
+  add_subdirectory(python)
+endif()
