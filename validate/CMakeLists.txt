@@ -13,4 +13,5 @@ target_compile_definitions(warpcheck_validate PRIVATE
   WARPCHECK_INSTALLED_SCENES_DIR="${CMAKE_INSTALL_FULL_DATADIR}/warpcheck/scenes")
 
 add_subdirectory(report)
+add_subdirectory(sweep)
 add_subdirectory(cli)

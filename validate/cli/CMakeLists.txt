@@ -2,9 +2,10 @@
 # libraries. Its code is a static library only so that tests/cli can link it; nothing here is
 # installed but the executable.
 add_library(warpcheck_cli STATIC
-  cli_common.cpp cli_dataset.cpp cli_render.cpp cli_report.cpp cli_run.cpp cli_validate.cpp progress.cpp)
+  cli_common.cpp cli_dataset.cpp cli_render.cpp cli_report.cpp cli_run.cpp cli_validate.cpp progress.cpp
+  cli_sweep.cpp)
 target_include_directories(warpcheck_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(warpcheck_cli PUBLIC warpcheck::report CLI11::CLI11 PRIVATE warpcheck_warnings)
+target_link_libraries(warpcheck_cli PUBLIC warpcheck::report warpcheck::sweep CLI11::CLI11 PRIVATE warpcheck_warnings)
 
 add_executable(warpcheck main.cpp)
 target_link_libraries(warpcheck PRIVATE warpcheck_cli warpcheck_warnings)

@@ -17,6 +17,7 @@
 #include "cli_render.h"
 #include "cli_report.h"
 #include "cli_run.h"
+#include "cli_sweep.h"
 #include "cli_validate.h"
 
 namespace {
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
   warpcheck::addPaperCommand(app);
   warpcheck::addReportCommand(app);
   warpcheck::addValidateCommand(app);
+  warpcheck::addSweepCommand(app);
 
   if (const auto unknown = unknownSubcommand(app, argc, argv)) {
     printError(
