@@ -2,6 +2,8 @@
 
 #include <warpcheck/raytrace/input_error.h>
 #include <warpcheck/validate/report/report.h>
+#include <warpcheck/validate/report/sweep_report.h>
+#include <warpcheck/validate/sweep/sweep_merge.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -27,6 +29,11 @@ void runReport(const ReportArgs& args) {
     if (!std::filesystem::is_directory(dir, ec)) {
       throw InputError(dir, "DIR", "is not a directory (give a results directory)");
     }
+    // A sweep directory (DIR/sweep.json, docs/sweeps.md) is merged instead: sweep.csv first.
+    if (isSweepDirectory(dir)) {
+      sweepCsv(dir);  // throws for a job that is not complete, before anything is written
+      continue;
+    }
     if (!std::filesystem::exists(dir + "/results.json", ec)) {
       throw InputError(dir, "DIR",
                        "no results.json in this directory (write one with "
@@ -34,6 +41,13 @@ void runReport(const ReportArgs& args) {
     }
   }
   for (const std::string& dir : args.dirs) {
+    if (isSweepDirectory(dir)) {
+      writeSweepCsv(dir);
+      writeSweepReport(dir);
+      cli::reportOutput(dir + "/sweep.csv");
+      cli::reportOutput(dir + "/report/sweep.html");
+      continue;
+    }
     writeReport(dir);
     cli::reportOutput(dir + "/report/index.html");
   }
@@ -47,7 +61,7 @@ void addReportCommand(CLI::App& app) {
       "report",
       "Write DIR/report/ (index.html with inline SVG plots, PNG images, summary.md, "
       "data copies) for each results directory");
-  cmd->add_option("dirs", args->dirs, "Results directories (each holding results.json)")
+  cmd->add_option("dirs", args->dirs, "Results directories (each holding results.json), or sweep directories (sweep.json: merged into sweep.csv)")
       ->required()
       ->expected(1, -1);
   cmd->callback([args] { runReport(*args); });

@@ -107,6 +107,12 @@ AxisValue parseSpeed(Element& e) {
     const double m = checkedNumber(v, e.view.file(), where, Range{0.0, 1000.0, true, false});
     return {json::object({{"multiplier", m}}), numberText(m) + "x", where, ""};
   }
+  if (!v.is_object()) {
+    throw InputError(e.view.file(), where,
+                     fmt::format("expected a multiplier (number) or {{\"kmh\": v}} or "
+                                 "{{\"deg_s\": v}}, got {}",
+                                 shortDump(v)));
+  }
   JsonObject o(v, e.view.file(), where);
   if (o.has("kmh") == o.has("deg_s")) {
     throw InputError(e.view.file(), where,
