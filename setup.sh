@@ -15,6 +15,8 @@ packages=(build-essential cmake git pkg-config
   libbenchmark-dev python3 python3-numpy)
 # The report tests load the HTML report in a real headless browser.
 [ "$mode" = test ] && packages+=(chromium)
+# The sweep tests run shards with GNU parallel and on a real single-node Slurm cluster.
+[ "$mode" = test ] && packages+=(parallel slurm-wlm munge)
 
 missing=()
 for p in "${packages[@]}"; do
