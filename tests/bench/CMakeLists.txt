@@ -5,3 +5,7 @@ foreach(b bench_render bench_flow)
   target_link_libraries(${b} PRIVATE warpcheck::flow benchmark::benchmark warpcheck_warnings)
   target_compile_definitions(${b} PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# The sweep layer against one sweep job (docs/sweeps.md "Scaling").
+add_executable(bench_sweep bench_sweep.cpp)
+target_link_libraries(bench_sweep PRIVATE warpcheck::sweep benchmark::benchmark warpcheck_warnings)
+target_compile_definitions(bench_sweep PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
