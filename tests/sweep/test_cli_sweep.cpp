@@ -129,6 +129,22 @@ TEST_F(CliSweepTest, BadSweepFileExitsTwoWithFileAndPath) {
   EXPECT_EQ(run("sweep '" + kSweep + "' --shard 5/4 --list").exitCode, 2);
 }
 
+TEST_F(CliSweepTest, AFailedJobIsAResultListedWithItsError) {
+  const auto r = run("sweep '" + kData + "/failing_sweep.json' --out '" + path("f") + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  EXPECT_NE(r.out.find("ran 2 jobs, skipped 0 complete, 1 failed"), std::string::npos) << r.out;
+  const auto rows = parseCsv(test::readText(dir_ / "f/sweep.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][11], "ok");
+  EXPECT_EQ(rows[2][11], "failed");
+  // The message names the job's scene file where it stays, the key and the heightmap.
+  EXPECT_NE(rows[2][12].find("jobs/" + rows[2][0] + "/scene.json"), std::string::npos) << rows[2][12];
+  EXPECT_NE(rows[2][12].find("not_an_image.png"), std::string::npos) << rows[2][12];
+  EXPECT_EQ(rows[2][12].find(".wc-stage"), std::string::npos) << rows[2][12];
+  const std::string html = test::readText(dir_ / "f/report/sweep.html");
+  EXPECT_NE(html.find("<tr class=\"failed\"><td>" + rows[2][0] + "</td>"), std::string::npos);
+}
+
 TEST_F(CliSweepTest, ParallelJobsGiveTheSameResults) {
   ASSERT_EQ(run("sweep '" + kSweep + "' --out '" + path("one") + "'").exitCode, 0);
   ASSERT_EQ(run("sweep '" + kSweep + "' --out '" + path("two") + "' --jobs 2").exitCode, 0);
@@ -162,6 +178,10 @@ TEST_F(CliSweepTest, ReportHasThePlannerFirstAndTheContour) {
   EXPECT_EQ(longest("Rz", "2x"), 0);
   EXPECT_NE(html.find("class=\"threshold-contour\""), std::string::npos);
   EXPECT_NE(html.find("No job failed."), std::string::npos);
+  // Well-formed markup, like the run report (an XML parser reads it).
+  const std::string parse = "python3 -c 'import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])' '" +
+                            path("rep/report/sweep.html") + "'";
+  EXPECT_EQ(std::system(parse.c_str()), 0);
 }
 
 }  // namespace

@@ -69,7 +69,8 @@ std::string resolveFile(const JsonObject& o, const std::string& key, const std::
   if (const auto problem = inputFileProblem(resolved.string(), kMaxJsonFileBytes)) {
     o.fail(key, fmt::format("\"{}\" {} (resolved to {})", given, *problem, resolved.string()));
   }
-  return resolved.lexically_normal().string();
+  // Absolute: a job's resolved scene is written elsewhere, and its heightmap is found from here.
+  return fs::absolute(resolved).lexically_normal().string();
 }
 
 // ---- one axis value -----------------------------------------------------------------------

@@ -232,7 +232,12 @@ void runSweepJob(const SweepSpec& spec, const SweepJob& job, const std::string& 
   } catch (const std::exception& e) {
     // A job that cannot run is a result too (listed in the report with its error); the rest of
     // the sweep goes on.
-    values = failedValues(e.what());
+    // The engine names the staged files; name them where they will be once the job is complete.
+    std::string message = e.what();
+    for (size_t pos; (pos = message.find(staged.path())) != std::string::npos;) {
+      message.replace(pos, staged.path().size(), staged.finalPath());
+    }
+    values = failedValues(message);
   }
   std::vector<std::string> row = {job.id};
   row.insert(row.end(), job.axisText.begin(), job.axisText.end());
