@@ -16,6 +16,8 @@ packages=(build-essential cmake git pkg-config
   python3-dev pybind11-dev python3-pybind11 python3-pytest)
 # The report tests load the HTML report in a real headless browser.
 [ "$mode" = test ] && packages+=(chromium)
+# The sweep tests run shards with GNU parallel and on a real single-node Slurm cluster.
+[ "$mode" = test ] && packages+=(parallel slurm-wlm munge)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -26,6 +26,7 @@ target_include_directories(warpcheck_warp_plugin INTERFACE
 install(TARGETS warpcheck_warp_plugin EXPORT warpcheckTargets)
 
 add_subdirectory(report)
+add_subdirectory(sweep)
 add_subdirectory(cli)
 if(WARPCHECK_PYTHON_FOUND)
   add_subdirectory(python)

@@ -16,3 +16,8 @@ add_executable(bench_image_metrics bench_image_metrics.cpp)
 target_link_libraries(bench_image_metrics PRIVATE warpcheck::validate benchmark::benchmark
                                                   warpcheck_warnings)
 target_compile_definitions(bench_image_metrics PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The sweep layer against one sweep job (docs/sweeps.md "Scaling").
+add_executable(bench_sweep bench_sweep.cpp)
+target_link_libraries(bench_sweep PRIVATE warpcheck::sweep benchmark::benchmark warpcheck_warnings)
+target_compile_definitions(bench_sweep PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
