@@ -4,9 +4,11 @@ warpcheck_library(validate HEADER_DIR validate
   HEADERS
     experiment.h experiment_runner.h gain.h metrics.h refresh_predictor.h run_metadata.h
     sequence.h validation.h warp.h
+    phase_profile.h
   SOURCES
     experiment.cpp experiment_runner.cpp gain.cpp metrics.cpp refresh_predictor.cpp
     run_metadata.cpp sequence.cpp validation.cpp warp.cpp
+    phase_profile.cpp
   PUBLIC warpcheck::flow)
 target_compile_definitions(warpcheck_validate PRIVATE
   WARPCHECK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"

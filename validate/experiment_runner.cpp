@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 namespace warpcheck {
 
@@ -29,6 +30,8 @@ void applyOverrides(const ExperimentConfig& c, CameraPath& path) {
 ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::string& command,
                                 const ExperimentProgress& onProgress) {
   const auto start = std::chrono::steady_clock::now();
+  ExperimentOutcome outcome;
+  std::optional<ScopedPhase> load(std::in_place, &outcome.profile, "scene_build");
   const Scene scene = Scene::load(config.sceneFile);
   const auto height = [&scene](double x, double y) { return scene.terrainHeight(x, y); };
   std::vector<CameraPath> paths;
@@ -38,8 +41,8 @@ ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::strin
     applyOverrides(config, paths.back());
     totalFrames += (long long)paths.back().worldFromCamera.size();
   }
+  load.reset();
 
-  ExperimentOutcome outcome;
   const auto report = [&](const std::string& label, long long done) {
     if (onProgress) onProgress(label, done, totalFrames);
   };
@@ -54,6 +57,7 @@ ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::strin
     options.searchThresholdPx = config.sequences[s].refresh.thresholdPx;
     label = fmt::format("{} [{}]", config.name, config.sequences[s].name);
     options.onFrame = [&](int done, int) { report(label, doneBefore + done); };
+    options.profile = &outcome.profile;
     outcome.sequences.push_back(runSequence(scene, paths[s], config.sequences[s], options));
     doneBefore += (long long)paths[s].worldFromCamera.size();
   }

@@ -14,6 +14,7 @@ namespace warpcheck {
 struct ExperimentOutcome {
   std::vector<SequenceResult> sequences;
   RunMetadata metadata;
+  PhaseProfile profile;  ///< wall time per phase of the run (`--profile`)
 };
 
 /// Progress of a whole experiment: the running sequence's label ("<experiment> [<sequence>]"),

@@ -123,8 +123,12 @@ class SequenceRunner {
     base_.frame = k;
     RenderOptions ro;
     ro.depthOnly = !options_.imageMetrics;
-    base_.image = render(scene_, path_.cameraAt(k), ro);
+    {
+      ScopedPhase phase(options_.profile, "base_render");
+      base_.image = render(scene_, path_.cameraAt(k), ro);
+    }
     result_.fallback += base_.image.fallback;
+    ScopedPhase phase(options_.profile, "base_setup");
     base_.command = commandedMotion(path_, k);
     base_.p0 = linearizationPoint(base_.command, expected);
     const Intrinsics& in = path_.intrinsics;
@@ -162,26 +166,36 @@ class SequenceRunner {
     base_.warpedMotions.push_back(rec.p);
 
     const Camera baseCamera = path_.cameraAt(base_.frame), target = path_.cameraAt(k);
+    // groundTruthWithVisibility's two steps, timed apart for the profile.
     rec.groundTruthS = timeOnce([&] {
+      const glm::dmat4 g = targetFromBase(baseCamera.worldFromCamera, target.worldFromCamera);
+      {
+        ScopedPhase phase(options_.profile, "ground_truth");
+        groundTruthFlow(in, depth, g, gt_);
+      }
       if (options_.occlusion) {
-        result_.fallback += groundTruthWithVisibility(scene_, baseCamera, target, depth, gt_, {});
-      } else {
-        groundTruthFlow(in, depth,
-                        targetFromBase(baseCamera.worldFromCamera, target.worldFromCamera), gt_);
+        ScopedPhase phase(options_.profile, "occlusion");
+        result_.fallback += markOcclusions(scene_, baseCamera, target, depth, gt_, {});
       }
     });
-    rec.diS = timeOnce([&] { depthImageWarp(in, depth, rec.p, di_); });
-    rec.lfS = timeOnce([&] { evaluate(base_.lf, rec.p, lf_); });
-    rec.diIncrementalS = timeOnce([&] { base_.diIncremental->next(diIncremental_); });
-    rec.lfIncrementalS = timeOnce([&] { base_.lfIncremental->next(lfIncremental_); });
-
-    rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth);
-    rec.metrics[kLinearization] = compareFlows(di_, lf_, depth, gt_.mask, scratch_);
-    rec.metrics[kTotal] = compareFlows(gt_, lf_, depth);
-    rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth);
-    rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth);
-    compareCandidate(rec);
+    {
+      ScopedPhase phase(options_.profile, "models");
+      rec.diS = timeOnce([&] { depthImageWarp(in, depth, rec.p, di_); });
+      rec.lfS = timeOnce([&] { evaluate(base_.lf, rec.p, lf_); });
+      rec.diIncrementalS = timeOnce([&] { base_.diIncremental->next(diIncremental_); });
+      rec.lfIncrementalS = timeOnce([&] { base_.lfIncremental->next(lfIncremental_); });
+    }
+    {
+      ScopedPhase phase(options_.profile, "metrics");
+      rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth);
+      rec.metrics[kLinearization] = compareFlows(di_, lf_, depth, gt_.mask, scratch_);
+      rec.metrics[kTotal] = compareFlows(gt_, lf_, depth);
+      rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth);
+      rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth);
+      compareCandidate(rec);
+    }
     if (options_.imageMetrics) measureImage(target, rec);
+    ScopedPhase phase(options_.profile, "worst_frame");
     keepIfWorst(rec);
     result_.frames.push_back(std::move(rec));
   }
@@ -189,8 +203,12 @@ class SequenceRunner {
   /// Splats the base image by the linearized flow and compares it with frame k ray traced:
   /// PSNR on covered pixels whose source is visible (`noc`), and the hole fraction.
   void measureImage(const Camera& target, FrameRecord& rec) {
-    renderInto(scene_, target, {}, truth_);
+    {
+      ScopedPhase phase(options_.profile, "image_render");
+      renderInto(scene_, target, {}, truth_);
+    }
     result_.fallback += truth_.fallback;
+    ScopedPhase phase(options_.profile, "splat_psnr");
     // Forward motion stretches the image; like the paper (§4.1) we fill the stretch, here with
     // the 2x2 footprint, when points approach the camera (Tz < 0).
     SplatOptions so;
@@ -265,6 +283,7 @@ class SequenceRunner {
   /// Times each model over the interval's warped frames. Buffers persist across intervals,
   /// as in a renderer that refreshes in place (allocation is not part of the warp's cost).
   void timeInterval() {
+    ScopedPhase phase(options_.profile, "timing_passes");
     const Intrinsics& in = path_.intrinsics;
     const std::span<const float> depth = base_.image.depth;
     const std::vector<Motion>& ps = base_.warpedMotions;
@@ -335,7 +354,7 @@ class SequenceRunner {
 /// Max per-frame total mean error of an open-loop run at interval N (early exit above
 /// `limit`), ground truth without occlusion rays: the `all` set does not depend on occlusion.
 double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int interval, double limit,
-                             std::map<int, Frame>& depthCache) {
+                             std::map<int, Frame>& depthCache, PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   const Intrinsics& in = path.intrinsics;
   FlowField gt, lf;
@@ -343,8 +362,10 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
   for (int base = 0; base < frames; base += interval) {
     auto it = depthCache.find(base);
     if (it == depthCache.end()) {
+      ScopedPhase phase(profile, "search_render");
       it = depthCache.emplace(base, render(scene, path.cameraAt(base), {.depthOnly = true})).first;
     }
+    ScopedPhase phase(profile, "search_flow_metrics");
     const std::span<const float> depth = it->second.depth;
     const LinearizedFlow lfParams =
         linearize(in, depth, linearizationPoint(commandedMotion(path, base), interval));
@@ -368,7 +389,8 @@ SequenceResult runSequence(const Scene& scene, const CameraPath& path, const Seq
                            const RunOptions& options) {
   SequenceResult result = SequenceRunner(scene, path, spec, options).run();
   if (options.searchLongestInterval) {
-    const auto [n, capped] = longestIntervalUnder(scene, path, options.searchThresholdPx);
+    const auto [n, capped] =
+        longestIntervalUnder(scene, path, options.searchThresholdPx, options.profile);
     result.longestIntervalUnderThreshold = n;
     result.longestIntervalCapped = capped;
   }
@@ -376,11 +398,11 @@ SequenceResult runSequence(const Scene& scene, const CameraPath& path, const Seq
 }
 
 std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& path,
-                                          double thresholdPx) {
+                                          double thresholdPx, PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   std::map<int, Frame> depthCache;
   auto passes = [&](int n) {
-    return maxTotalErrorOpenLoop(scene, path, n, thresholdPx, depthCache) <= thresholdPx;
+    return maxTotalErrorOpenLoop(scene, path, n, thresholdPx, depthCache, profile) <= thresholdPx;
   };
   int good = 1, bad = 0;  // N = 1 warps nothing and always passes
   for (int n = 2;; n *= 2) {

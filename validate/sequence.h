@@ -12,6 +12,7 @@
 #include <warpcheck/validate/gain.h>
 #include <warpcheck/validate/metrics.h>
 #include <warpcheck/flow/motion.h>
+#include <warpcheck/validate/phase_profile.h>
 #include <warpcheck/validate/refresh_predictor.h>
 
 namespace warpcheck {
@@ -87,6 +88,8 @@ struct RunOptions {
   double searchThresholdPx = 0.5;
   /// Called after each frame with (frames done, frames total) — for progress lines.
   std::function<void(int, int)> onFrame;
+  /// When set, the wall time of each phase of the run is added to it (`--profile`).
+  PhaseProfile* profile = nullptr;
 };
 
 /// Runs `spec` over `path` in `scene`.
@@ -98,6 +101,6 @@ SequenceResult runSequence(const Scene& scene, const CameraPath& path, const Seq
 /// doubling then bisection (the error grows with N). Returns {N, capped} where capped means
 /// N reached the sequence length.
 std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& path,
-                                          double thresholdPx);
+                                          double thresholdPx, PhaseProfile* profile = nullptr);
 
 }  // namespace warpcheck

@@ -189,3 +189,34 @@ TEST_F(PaperSmall, RowsShowThePapersPhysics) {
 }
 
 }  // namespace
+
+TEST(PaperProfile, PrintsAndWritesAPhaseBreakdown) {
+  const std::string out = ::testing::TempDir() + "paper-small-profile-" + std::to_string(::getpid());
+  std::filesystem::remove_all(out);
+  const std::string log = out + ".log";
+  const std::string cmd = std::string(WARPCHECK_EXE) +
+                          " paper --no-report --profile --frames 8 --experiment " WARPCHECK_SOURCE_DIR
+                          "/tests/cases/paper-small/experiment.json --out " +
+                          out + " > " + log + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* phase : {"scene_build", "base_render", "ground_truth", "occlusion", "metrics",
+                            "image_render", "timing_passes", "write_results", "wall"}) {
+    EXPECT_NE(text.find(phase), std::string::npos) << phase << "\n" << text;
+  }
+  std::ifstream results(out + "/results.json");
+  const std::string json((std::istreambuf_iterator<char>(results)),
+                         std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"profile\""), std::string::npos);
+  EXPECT_NE(json.find("\"unaccounted_seconds\""), std::string::npos);
+  EXPECT_NE(json.find("\"phase\": \"occlusion\""), std::string::npos);
+}
+
+TEST_F(PaperSmall, NoProfileWithoutTheFlag) {
+  ASSERT_EQ(status_, 0);
+  std::ifstream results(*out_ + "/results.json");
+  const std::string json((std::istreambuf_iterator<char>(results)),
+                         std::istreambuf_iterator<char>());
+  EXPECT_EQ(json.find("\"profile\""), std::string::npos);
+}

@@ -10,6 +10,7 @@
 #include <warpcheck/validate/report/table3_columns.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -30,6 +31,7 @@ struct RunArgs {
   std::string experiment, out;
   int frameLimit = 0;
   bool noReport = false;
+  bool profile = false;
 };
 
 /// What differs between `run` and `paper` once the experiment file is known.
@@ -52,6 +54,8 @@ void addSharedOptions(CLI::App& cmd, RunArgs& args) {
           },
           "INT >= 0"));
   cmd.add_flag("--no-report", args.noReport, "Skip writing DIR/report/");
+  cmd.add_flag("--profile", args.profile,
+               "Print the wall time of each phase of the run (also written to results.json)");
 }
 
 /// Checks that the output directory can be written (or created) before any work starts,
@@ -68,6 +72,10 @@ void checkOutputDir(const std::string& dir) {
   }
 }
 
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 ExperimentOutcome runWithProgressLine(const ExperimentConfig& config, const std::string& command) {
   ProgressLine progress(config.name);
   ExperimentOutcome outcome = runExperiment(
@@ -82,20 +90,33 @@ ExperimentOutcome runWithProgressLine(const ExperimentConfig& config, const std:
 
 /// Runs the experiment, writes its results (and report), prints Table 3 and the written files.
 void runAndWrite(ExperimentConfig config, const RunArgs& args, const RunFlavour& flavour) {
+  const auto started = std::chrono::steady_clock::now();
   if (args.frameLimit > 0) config.frameLimit = args.frameLimit;
   checkOutputDir(args.out);
   // Everything goes to a staging directory beside --out, moved into place last
   // (docs/design.md §8): --out holds one complete run, never a mix of two.
   StagedDirectory staged(args.out, "--out", resultsEntries());
-  const ExperimentOutcome outcome = runWithProgressLine(config, flavour.command);
-  writeResults(staged.path(), config, outcome.sequences, outcome.metadata, flavour.table3);
-  if (!args.noReport) writeReport(staged.path(), args.out);
+  ExperimentOutcome outcome = runWithProgressLine(config, flavour.command);
+  if (args.profile) outcome.metadata.phases = outcome.profile.phases();
+  {
+    ScopedPhase phase(&outcome.profile, "write_results");
+    writeResults(staged.path(), config, outcome.sequences, outcome.metadata, flavour.table3);
+  }
+  if (!args.noReport) {
+    ScopedPhase phase(&outcome.profile, "write_report");
+    writeReport(staged.path(), args.out);
+  }
   staged.commit();
 
   report::printTable3(std::cout, report::table3Rows(outcome.sequences));
   if (flavour.table3 == Table3File::kWrite) {
     std::cout << fmt::format("paper run took {:.1f} s\n", outcome.metadata.wallSeconds);
     cli::reportOutput(args.out + "/table3.csv");
+  }
+  if (args.profile) {
+    // The engine's phases plus the writing, against the wall time up to here.
+    std::cout << "profile (wall seconds per phase; results.json holds the engine's part):\n"
+              << phaseTable(outcome.profile, secondsSince(started));
   }
   cli::reportOutput(args.out + "/results.json");
   cli::reportOutput(args.out + "/frames.csv");

@@ -229,6 +229,20 @@ std::string framesCsv(const std::vector<SequenceResult>& results) {
   return out;
 }
 
+/// The `--profile` phase breakdown (docs/performance.md): seconds per phase, the wall time and
+/// the part of it no phase covers.
+nlohmann::json profileJson(const RunMetadata& meta) {
+  nlohmann::json phases = nlohmann::json::array();
+  double covered = 0;
+  for (const PhaseTime& p : meta.phases) {
+    phases.push_back({{"phase", p.name}, {"seconds", p.seconds}, {"calls", p.calls}});
+    covered += p.seconds;
+  }
+  return {{"phases", phases},
+          {"wall_seconds", meta.wallSeconds},
+          {"unaccounted_seconds", meta.wallSeconds - covered}};
+}
+
 std::string resultsJson(const ExperimentConfig& c, const std::vector<SequenceResult>& results,
                         const RunMetadata& meta) {
   nlohmann::json j;
@@ -263,6 +277,7 @@ std::string resultsJson(const ExperimentConfig& c, const std::vector<SequenceRes
   }
   j["fallback_rays"] = fallback.hits;
   j["fallback_traced_rays"] = fallback.traced;
+  if (!meta.phases.empty()) j["profile"] = profileJson(meta);
   return j.dump(1) + "\n";
 }
 
