@@ -52,6 +52,13 @@ void validateInputs(const FlowField& truth, const FlowField& estimate,
   requireSize(mask.size(), n, "mask (PixelClass per pixel, docs/design.md §5)");
 }
 
+[[noreturn]] void throwBadMask(int width, std::span<const uint8_t> mask, long long idx) {
+  throw InputError("", "mask at pixel (" + std::to_string(idx % width) + ", " +
+                           std::to_string(idx / width) + ")",
+                   "value " + std::to_string(int(mask[size_t(idx)])) +
+                       " is not a PixelClass (0 visible .. 4 sky, docs/design.md §5)");
+}
+
 void countClass(MaskCounts& counts, PixelClass cls) {
   switch (cls) {
     case PixelClass::Visible: ++counts.visible; break;
@@ -251,13 +258,7 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
   s.nocOffset.resize(size_t(height));
   for (size_t j = 0; j < s.rows.size(); ++j) {
     const detail::RowPartial& row = s.rows[j];
-    if (row.badMaskIndex >= 0) {
-      const long long idx = row.badMaskIndex;
-      throw InputError("", "mask at pixel (" + std::to_string(idx % truth.width) + ", " +
-                               std::to_string(idx / truth.width) + ")",
-                       "value " + std::to_string(int(mask[size_t(idx)])) +
-                           " is not a PixelClass (0 visible .. 4 sky, docs/design.md §5)");
-    }
+    if (row.badMaskIndex >= 0) throwBadMask(truth.width, mask, row.badMaskIndex);
     s.allOffset[j] = total.all.count;
     s.nocOffset[j] = total.noc.count;
     accumulate(total.all, row.all);
@@ -276,6 +277,68 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
   tbb::parallel_invoke([&] { fillPercentiles(s.sortedAll, m.all); },
                        [&] { fillPercentiles(s.sortedNoc, m.noc); });
   return m;
+}
+
+namespace {
+
+/// The `all` set's sum of EPEs over one row, in pixel order, with processRow's set rule and
+/// finiteness tests; -1 in `badMask` marks a valid row.
+struct RowSum {
+  double sum = 0;
+  size_t count = 0;
+  long long badMaskIndex = -1;
+};
+
+RowSum rowSumAll(int j, const FlowField& truth, const FlowField& estimate,
+                 std::span<const float> baseDepth) {
+  RowSum row;
+  const size_t begin = size_t(j) * size_t(truth.width);
+  for (size_t idx = begin; idx < begin + size_t(truth.width); ++idx) {
+    const uint8_t raw = truth.mask[idx];
+    if (raw > uint8_t(PixelClass::Sky)) {
+      if (row.badMaskIndex < 0) row.badMaskIndex = (long long)idx;
+      continue;
+    }
+    const auto cls = PixelClass(raw);
+    if (!std::isfinite(baseDepth[idx]) || cls == PixelClass::Behind || cls == PixelClass::Sky)
+      continue;
+    const double ut = truth.u[idx], vt = truth.v[idx];
+    const double ue = estimate.u[idx], ve = estimate.v[idx];
+    if (!std::isfinite(ut) || !std::isfinite(vt) || !std::isfinite(ue) || !std::isfinite(ve))
+      continue;
+    const double du = ue - ut, dv = ve - vt;
+    row.sum += std::sqrt(du * du + dv * dv);
+    ++row.count;
+  }
+  return row;
+}
+
+}  // namespace
+
+double meanEndpointErrorAll(const FlowField& truth, const FlowField& estimate,
+                            std::span<const float> baseDepth, MetricsScratch& s) {
+  validateInputs(truth, estimate, baseDepth, truth.mask);
+  const int height = truth.height;
+  // Row partials in the scratch's row slots (only .all.sum/.count used), summed serially in
+  // row order exactly as compareFlows does: the same double additions in the same order.
+  s.rows.resize(size_t(height));
+  std::vector<long long> badMask(size_t(height), -1);
+  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
+    for (int j = r.begin(); j < r.end(); ++j) {
+      const RowSum row = rowSumAll(j, truth, estimate, baseDepth);
+      s.rows[size_t(j)].all.sum = row.sum;
+      s.rows[size_t(j)].all.count = row.count;
+      badMask[size_t(j)] = row.badMaskIndex;
+    }
+  });
+  double sum = 0;
+  size_t count = 0;
+  for (size_t j = 0; j < size_t(height); ++j) {
+    if (badMask[j] >= 0) throwBadMask(truth.width, truth.mask, badMask[j]);
+    sum += s.rows[j].all.sum;
+    count += s.rows[j].all.count;
+  }
+  return count == 0 ? kNaN : sum / double(count);
 }
 
 std::vector<std::pair<std::string, double>> statColumns(const FlowStats& st) {

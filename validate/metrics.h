@@ -96,6 +96,13 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
                           std::span<const float> baseDepth, std::span<const uint8_t> mask,
                           MetricsScratch& scratch);
 
+/// compareFlows(truth, estimate, baseDepth).all.meanPx alone, bit for bit (the same per-row sums
+/// in the same order), without the other statistics, the EPE buffer or the percentiles: for
+/// callers that use only the mean, such as the longest-interval search. NaN on an empty set.
+/// Throws InputError as compareFlows does.
+double meanEndpointErrorAll(const FlowField& truth, const FlowField& estimate,
+                            std::span<const float> baseDepth, MetricsScratch& scratch);
+
 /// The statistic names of the CSV contract, in column order (docs/design.md §5).
 inline constexpr std::string_view kStatNames[] = {
     "mean_px",   "rms_px",      "max_px",     "p50_px",     "p95_px",  "p99_px",

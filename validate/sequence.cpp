@@ -26,6 +26,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+/// Memory the search's depth cache may hold (bytes): 1 GiB is 3 500 frames at 320x240, 130 at
+/// 1080p.
+constexpr size_t kSearchDepthBudgetBytes = size_t(1) << 30;
+
 double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -80,6 +84,10 @@ class SequenceRunner {
     result_.fps = path.fps;
   }
 
+  /// Depth of every frame the run ray traced (bases and image-metric renders), kept for the
+  /// longest-interval search when it is asked for: it then renders no frame a second time.
+  std::map<int, std::vector<float>>& frameDepths() { return frameDepths_; }
+
   SequenceResult run() {
     const int frames = int(path_.worldFromCamera.size());
     int previousInterval = spec_.refresh.initialInterval;
@@ -128,6 +136,7 @@ class SequenceRunner {
       base_.image = render(scene_, path_.cameraAt(k), ro);
     }
     result_.fallback += base_.image.fallback;
+    keepDepth(k, base_.image.depth);
     ScopedPhase phase(options_.profile, "base_setup");
     base_.command = commandedMotion(path_, k);
     base_.p0 = linearizationPoint(base_.command, expected);
@@ -208,6 +217,7 @@ class SequenceRunner {
       renderInto(scene_, target, {}, truth_);
     }
     result_.fallback += truth_.fallback;
+    keepDepth(rec.frame, truth_.depth);
     ScopedPhase phase(options_.profile, "splat_psnr");
     // Forward motion stretches the image; like the paper (§4.1) we fill the stretch, here with
     // the 2x2 footprint, when points approach the camera (Tz < 0).
@@ -223,6 +233,16 @@ class SequenceRunner {
     }
     rec.psnrDb = psnrCovered(s.rgb, truth.rgb, 3, s.covered, visibleSource);
     rec.holeFraction = holeFraction(s.covered, {});
+  }
+
+  /// Keeps frame k's depth for the search, within kSearchDepthBudgetBytes: past it the search
+  /// renders what it lacks, so a long high-resolution sequence does not hold every frame.
+  void keepDepth(int k, const std::vector<float>& depth) {
+    if (!options_.searchLongestInterval) return;
+    const size_t bytes = depth.size() * sizeof(float);
+    if (keptDepthBytes_ + bytes > kSearchDepthBudgetBytes) return;
+    keptDepthBytes_ += bytes;
+    frameDepths_.emplace(k, depth);
   }
 
   /// Compares a user's flow for this (base, frame) pair with the ground truth, if one exists.
@@ -349,24 +369,29 @@ class SequenceRunner {
   IncrementalDepthImageWarp timingDi_;
   IncrementalLinearizedFlow timingLfIncremental_;
   MetricsScratch scratch_;
+  std::map<int, std::vector<float>> frameDepths_;
+  size_t keptDepthBytes_ = 0;
 };
 
 /// Max per-frame total mean error of an open-loop run at interval N (early exit above
 /// `limit`), ground truth without occlusion rays: the `all` set does not depend on occlusion.
 double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int interval, double limit,
-                             std::map<int, Frame>& depthCache, PhaseProfile* profile) {
+                             std::map<int, std::vector<float>>& depthCache,
+                             PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   const Intrinsics& in = path.intrinsics;
   FlowField gt, lf;
+  MetricsScratch scratch;
   double worst = 0;
   for (int base = 0; base < frames; base += interval) {
     auto it = depthCache.find(base);
     if (it == depthCache.end()) {
       ScopedPhase phase(profile, "search_render");
-      it = depthCache.emplace(base, render(scene, path.cameraAt(base), {.depthOnly = true})).first;
+      it = depthCache.emplace(base, render(scene, path.cameraAt(base), {.depthOnly = true}).depth)
+               .first;
     }
     ScopedPhase phase(profile, "search_flow_metrics");
-    const std::span<const float> depth = it->second.depth;
+    const std::span<const float> depth = it->second;
     const LinearizedFlow lfParams =
         linearize(in, depth, linearizationPoint(commandedMotion(path, base), interval));
     for (int k = base + 1; k < std::min(base + interval, frames); ++k) {
@@ -375,7 +400,8 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
           in, depth,
           targetFromBase(path.worldFromCamera[size_t(base)], path.worldFromCamera[size_t(k)]), gt);
       evaluate(lfParams, p, lf);
-      const double m = compareFlows(gt, lf, depth).all.meanPx;
+      // Only the all-set mean is used: the same sums as compareFlows, nothing else.
+      const double m = meanEndpointErrorAll(gt, lf, depth, scratch);
       if (std::isfinite(m)) worst = std::max(worst, m);
       if (worst > limit) return worst;
     }
@@ -383,14 +409,22 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
   return worst;
 }
 
+/// longestIntervalUnder with a cache of frame depths (frame index -> depth) that it reads and
+/// fills.
+std::pair<int, bool> longestIntervalSearch(const Scene& scene, const CameraPath& path,
+                                           double thresholdPx,
+                                           std::map<int, std::vector<float>>& depthCache,
+                                           PhaseProfile* profile);
+
 }  // namespace
 
 SequenceResult runSequence(const Scene& scene, const CameraPath& path, const SequenceSpec& spec,
                            const RunOptions& options) {
-  SequenceResult result = SequenceRunner(scene, path, spec, options).run();
+  SequenceRunner runner(scene, path, spec, options);
+  SequenceResult result = runner.run();
   if (options.searchLongestInterval) {
-    const auto [n, capped] =
-        longestIntervalUnder(scene, path, options.searchThresholdPx, options.profile);
+    const auto [n, capped] = longestIntervalSearch(scene, path, options.searchThresholdPx,
+                                                   runner.frameDepths(), options.profile);
     result.longestIntervalUnderThreshold = n;
     result.longestIntervalCapped = capped;
   }
@@ -399,8 +433,17 @@ SequenceResult runSequence(const Scene& scene, const CameraPath& path, const Seq
 
 std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& path,
                                           double thresholdPx, PhaseProfile* profile) {
+  std::map<int, std::vector<float>> depthCache;
+  return longestIntervalSearch(scene, path, thresholdPx, depthCache, profile);
+}
+
+namespace {
+
+std::pair<int, bool> longestIntervalSearch(const Scene& scene, const CameraPath& path,
+                                           double thresholdPx,
+                                           std::map<int, std::vector<float>>& depthCache,
+                                           PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
-  std::map<int, Frame> depthCache;
   auto passes = [&](int n) {
     return maxTotalErrorOpenLoop(scene, path, n, thresholdPx, depthCache, profile) <= thresholdPx;
   };
@@ -423,5 +466,7 @@ std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& 
   }
   return {good, false};
 }
+
+}  // namespace
 
 }  // namespace warpcheck

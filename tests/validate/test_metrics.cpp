@@ -405,5 +405,36 @@ TEST(MetricsDensity, EmptySetHasNoDensityAndNoMissingEstimate) {
   EXPECT_FALSE(estimateMissing(m.all));
 }
 
+TEST(MetricsMeanOnly, BitIdenticalToCompareFlowsAllMean) {
+  // The search's mean-only path must give the very double compareFlows gives (same sums in the
+  // same order), on every class, NaN estimates and sky, for one and two threads.
+  const Case c = randomCase(257, 193);
+  const double full = c.run().all.meanPx;
+  MetricsScratch scratch;
+  double one = 0, two = 0;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = meanEndpointErrorAll(c.truth, c.estimate, c.depth, scratch);
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two = meanEndpointErrorAll(c.truth, c.estimate, c.depth, scratch);
+  }
+  EXPECT_EQ(0, std::memcmp(&full, &one, sizeof(double)));
+  EXPECT_EQ(0, std::memcmp(&full, &two, sizeof(double)));
+}
+
+TEST(MetricsMeanOnly, HandCaseEmptySetAndBadMask) {
+  Case c = handCase();
+  MetricsScratch scratch;
+  // all set: idx 0..3 with EPEs 5, 0, 1, 0.5.
+  EXPECT_DOUBLE_EQ(meanEndpointErrorAll(c.truth, c.estimate, c.depth, scratch), 6.5 / 4);
+  for (float& z : c.depth) z = kInf;
+  EXPECT_TRUE(std::isnan(meanEndpointErrorAll(c.truth, c.estimate, c.depth, scratch)));
+  c = handCase();
+  c.truth.mask[4] = 9;
+  EXPECT_THROW(meanEndpointErrorAll(c.truth, c.estimate, c.depth, scratch), InputError);
+}
+
 }  // namespace
 }  // namespace warpcheck

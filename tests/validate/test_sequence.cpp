@@ -273,6 +273,23 @@ TEST_F(SequenceTest, LongestIntervalSearchMatchesOpenLoopRuns) {
   EXPECT_GT(runSequence(*scene_, p, openLoop(n + 1), quick()).maxMeanPx[kTotal], threshold);
 }
 
+TEST_F(SequenceTest, SearchInsideARunReusesItsDepthsAndAgreesWithTheStandaloneSearch) {
+  // With image metrics every frame is ray traced by the run; the search reads those depths
+  // instead of rendering them again, and must find the same N.
+  const CameraPath p = path("tz", 80, 60);
+  RunOptions o = quick();
+  o.imageMetrics = true;
+  o.searchLongestInterval = true;
+  o.searchThresholdPx = 0.5 / 4;
+  PhaseProfile profile;
+  o.profile = &profile;
+  const SequenceResult r = runSequence(*scene_, p, openLoop(12), o);
+  const auto [n, capped] = longestIntervalUnder(*scene_, p, o.searchThresholdPx);
+  EXPECT_EQ(r.longestIntervalUnderThreshold, n);
+  EXPECT_EQ(r.longestIntervalCapped, capped);
+  for (const PhaseTime& t : profile.phases()) EXPECT_NE(t.name, "search_render");
+}
+
 std::string writeTemp(const std::string& name, const std::string& text) {
   const std::string path = ::testing::TempDir() + "test_sequence-" + name;
   std::ofstream(path) << text;
