@@ -572,34 +572,58 @@ ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const
         fmt::format("relTol {} and tNear {} must lie in [0, 1)", options.relTol, options.tNear));
   }
 
-  // Gather the Visible pixels in index order (deterministic), with the segment from the target
-  // camera centre to each pixel's world point: t = 1 lands on the point.
-  std::vector<uint32_t> pixels;
-  for (size_t k = 0; k < n; ++k) {
-    if (inout.mask[k] == uint8_t(PixelClass::Visible)) pixels.push_back(uint32_t(k));
+  // One rtcOccluded16 packet per 4x4 pixel tile holding a Visible pixel (neighbouring segments
+  // share an origin and nearly a direction, so a tile's packet stays coherent); the segment runs
+  // from the target camera centre to each pixel's world point: t = 1 lands on the point.
+  constexpr int kSide = 4, kLanes = kSide * kSide;
+  const int tilesX = (intr.width + kSide - 1) / kSide, tilesY = (intr.height + kSide - 1) / kSide;
+  const auto pixelOf = [&](uint32_t tile, int lane) -> long long {
+    const int i = int(tile % uint32_t(tilesX)) * kSide + lane % kSide;
+    const int j = int(tile / uint32_t(tilesX)) * kSide + lane / kSide;
+    if (i >= intr.width || j >= intr.height) return -1;
+    const size_t k = size_t(j) * size_t(intr.width) + size_t(i);
+    return inout.mask[k] == uint8_t(PixelClass::Visible) ? (long long)k : -1;
+  };
+  std::vector<uint32_t> tiles;
+  for (uint32_t t = 0; t < uint32_t(tilesX * tilesY); ++t) {
+    for (int lane = 0; lane < kLanes; ++lane) {
+      if (pixelOf(t, lane) >= 0) {
+        tiles.push_back(t);
+        break;
+      }
+    }
   }
   const glm::dvec3 origin = target.position();
   const glm::dmat4& worldFromBase = base.worldFromCamera;
-  std::vector<glm::vec3> directions(pixels.size());
-  tbb::parallel_for(size_t(0), pixels.size(), [&](size_t s) {
-    const size_t k = pixels[s];
-    const double u = double(k % size_t(intr.width)) + 0.5;
-    const double v = double(k / size_t(intr.width)) + 0.5;
-    const glm::dvec3 pBase = base.unproject({u, v}, double(baseDepth[k]));
-    const glm::dvec3 pWorld = glm::dvec3(worldFromBase * glm::dvec4(pBase, 1.0));
-    directions[s] = glm::vec3(pWorld - origin);
+  const size_t lanes = tiles.size() * kLanes;
+  std::vector<glm::vec3> directions(lanes);
+  std::vector<uint8_t> valid(lanes), occluded(lanes);
+  tbb::parallel_for(size_t(0), tiles.size(), [&](size_t s) {
+    for (int lane = 0; lane < kLanes; ++lane) {
+      const long long k = pixelOf(tiles[s], lane);
+      const size_t out = s * kLanes + size_t(lane);
+      valid[out] = k >= 0;
+      if (k < 0) continue;
+      const double u = double(size_t(k) % size_t(intr.width)) + 0.5;
+      const double v = double(size_t(k) / size_t(intr.width)) + 0.5;
+      const glm::dvec3 pBase = base.unproject({u, v}, double(baseDepth[size_t(k)]));
+      const glm::dvec3 pWorld = glm::dvec3(worldFromBase * glm::dvec4(pBase, 1.0));
+      directions[out] = glm::vec3(pWorld - origin);
+    }
   });
-  std::vector<float> tHit(pixels.size());
-  std::vector<uint8_t> fromFallback(pixels.size());
-  ExactFallbackCounts fallback =
-      traceSegments(scene, origin, directions, options.tNear, tHit, fromFallback);
-
+  // Hits at t < 1 - relTol occlude: the largest float below it as the inclusive tfar, so a
+  // float hit distance t is counted exactly when double(t) < 1 - relTol.
   const double occludedBelow = 1.0 - options.relTol;
-  fallback.hits = 0;  // count the segments the fallback made occluded, not its self-hits
-  for (size_t s = 0; s < pixels.size(); ++s) {
-    if (double(tHit[s]) < occludedBelow) {
-      inout.mask[pixels[s]] = uint8_t(PixelClass::Occluded);
-      fallback.hits += fromFallback[s];
+  float tFar = float(occludedBelow);
+  if (double(tFar) >= occludedBelow) tFar = std::nextafter(tFar, 0.0f);
+  ExactFallbackCounts fallback = occludedSegments(scene, origin, directions, valid,
+                                                  options.tNear, tFar, occluded);
+  // `hits`: segments the fallback made occluded (it traces only below tFar, so no self-hits).
+  for (size_t s = 0; s < tiles.size(); ++s) {
+    for (int lane = 0; lane < kLanes; ++lane) {
+      const size_t out = s * kLanes + size_t(lane);
+      if (valid[out] && occluded[out])
+        inout.mask[size_t(pixelOf(tiles[s], lane))] = uint8_t(PixelClass::Occluded);
     }
   }
   return fallback;

@@ -345,4 +345,89 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
   return fallback.load();
 }
 
+namespace {
+
+/// One rtcOccluded16 packet (every ray field set, Embree minimal.cpp style) and its exact
+/// terrain fallback; returns the occluded lanes as bits and the fallback's among them.
+ExactFallbackCounts occludedPacket(const Scene& scene, const glm::vec3& o, const glm::vec3* dirs,
+                                   const uint8_t* laneValid, float tNear, float tFar,
+                                   RTCIntersectContext& context, uint32_t& occludedLanes,
+                                   uint32_t& fallbackLanes) {
+  alignas(64) RTCRay16 ray;
+  alignas(64) int valid[kPacketSize];
+  for (int k = 0; k < kPacketSize; ++k) {
+    valid[k] = laneValid[k] ? -1 : 0;
+    ray.org_x[k] = o.x;
+    ray.org_y[k] = o.y;
+    ray.org_z[k] = o.z;
+    ray.tnear[k] = tNear;
+    ray.dir_x[k] = laneValid[k] ? dirs[k].x : 0.0f;
+    ray.dir_y[k] = laneValid[k] ? dirs[k].y : 0.0f;
+    ray.dir_z[k] = laneValid[k] ? dirs[k].z : 1.0f;
+    ray.time[k] = 0.0f;
+    ray.tfar[k] = tFar;
+    ray.mask[k] = 0xFFFFFFFFu;
+    ray.id[k] = unsigned(k);
+    ray.flags[k] = 0;
+  }
+  rtcOccluded16(valid, scene.handle(), &context, &ray);
+  occludedLanes = fallbackLanes = 0;
+  ExactFallbackCounts counts;
+  const HeightfieldTracer* tracer = scene.exactTerrainFallback();
+  for (int k = 0; k < kPacketSize; ++k) {
+    if (!valid[k]) continue;
+    // rtcOccluded16 sets tfar to -inf for a blocked ray.
+    if (ray.tfar[k] < 0.0f) {
+      occludedLanes |= 1u << k;
+      continue;
+    }
+    if (!tracer) continue;
+    const glm::dvec3 od(o), d(dirs[k]);
+    if (!tracer->mayChangeSide(od, d, tNear, tFar)) continue;
+    ++counts.traced;
+    if (!tracer->intersect(od, d, tNear, tFar).hit()) continue;
+    ++counts.hits;
+    occludedLanes |= 1u << k;
+    fallbackLanes |= 1u << k;
+  }
+  return counts;
+}
+
+}  // namespace
+
+ExactFallbackCounts occludedSegments(const Scene& scene, const glm::dvec3& origin,
+                                     std::span<const glm::vec3> directions,
+                                     std::span<const uint8_t> valid, float tNear, float tFar,
+                                     std::span<uint8_t> occluded,
+                                     std::span<uint8_t> fromFallback) {
+  if (directions.size() % kPacketSize != 0 || valid.size() != directions.size() ||
+      occluded.size() != directions.size() ||
+      (!fromFallback.empty() && fromFallback.size() != directions.size())) {
+    throw RuntimeFailure(fmt::format(
+        "occludedSegments: {} directions (a multiple of 16), {} valid flags, {} outputs",
+        directions.size(), valid.size(), occluded.size()));
+  }
+  const glm::vec3 o(origin);
+  const size_t packets = directions.size() / kPacketSize;
+  AtomicFallbackCounts fallback;
+  tbb::parallel_for(
+      tbb::blocked_range<size_t>(0, packets, 16), [&](const tbb::blocked_range<size_t>& r) {
+        FlushDenormalsScope ftz;
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);  // incoherent: the coherent flag hangs (see header)
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+          const size_t first = p * kPacketSize;
+          uint32_t occludedLanes = 0, fallbackLanes = 0;
+          fallback.add(occludedPacket(scene, o, &directions[first], &valid[first], tNear, tFar,
+                                      context, occludedLanes, fallbackLanes));
+          for (int k = 0; k < kPacketSize; ++k) {
+            occluded[first + size_t(k)] = uint8_t((occludedLanes >> k) & 1u);
+            if (!fromFallback.empty())
+              fromFallback[first + size_t(k)] = uint8_t((fallbackLanes >> k) & 1u);
+          }
+        }
+      });
+  return fallback.load();
+}
+
 }  // namespace warpcheck

@@ -42,4 +42,19 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
                                   std::span<const glm::vec3> directions, float tNear,
                                   std::span<float> tHit, std::span<uint8_t> fromFallback = {});
 
+/// Any-hit segment test, for visibility: lane i of packet p (directions[16 p + i], lanes in a
+/// 4x4 pixel tile in row-major order give coherent packets) is occluded when anything lies on
+/// origin + t * direction for t in [tNear, tFar]. rtcOccluded16 with an incoherent context:
+/// the coherent one never returned on the default scene (Embree 3.13.5, docs/raytrace-notes.md).
+/// Lanes Embree reports free whose segment changes side of the terrain are re-traced by the
+/// exact traversal (renderer.h's watertight rule, on [tNear, tFar]). `valid[i] == 0` skips a
+/// lane (its output is 0). directions.size() must be a multiple of 16 and equal valid's,
+/// occluded's and (if given) fromFallback's size; fromFallback[i] = 1 where the occluder came
+/// from the exact traversal. Deterministic: lanes are independent.
+ExactFallbackCounts occludedSegments(const Scene& scene, const glm::dvec3& origin,
+                                     std::span<const glm::vec3> directions,
+                                     std::span<const uint8_t> valid, float tNear, float tFar,
+                                     std::span<uint8_t> occluded,
+                                     std::span<uint8_t> fromFallback = {});
+
 }  // namespace warpcheck
