@@ -5,3 +5,5 @@ foreach(b bench_render bench_flow)
   target_link_libraries(${b} PRIVATE warpcheck::flow benchmark::benchmark warpcheck_warnings)
   target_compile_definitions(${b} PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# The metrics pass (validate) is measured beside the models in bench_flow.
+target_link_libraries(bench_flow PRIVATE warpcheck::validate)

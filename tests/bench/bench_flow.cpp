@@ -36,6 +36,7 @@
 #include <warpcheck/raytrace/scene.h>
 #include <warpcheck/flow/splat.h>
 #include <warpcheck/flow/vector_rows.h>
+#include <warpcheck/validate/metrics.h>
 
 namespace warpcheck {
 namespace {
@@ -198,6 +199,48 @@ void BM_GroundTruthWithOcclusion(benchmark::State& state) {
   setCounters(state, v.frame.pixelCount(), 13.0 + 25.0);
 }
 
+/// The primary (depth-only) render of the same view, the yardstick of docs/design.md §7 for
+/// ground truth with visibility; into a reused frame, as the paper run renders.
+void BM_PrimaryRender(benchmark::State& state) {
+  const View& v = view(width(state), height(state));
+  Frame frame;
+  RenderOptions options;
+  options.depthOnly = true;
+  for (auto _ : state) {
+    renderInto(hills(), v.base, options, frame);
+    benchmark::DoNotOptimize(frame.depth.data());
+  }
+  setCounters(state, v.frame.pixelCount(), 8.0);  // depth and geometry id written
+}
+
+/// One comparison of the paper run (compareFlows: every statistic of both sets), ground truth
+/// with masks against the depth-image warp of the same view, per pixel.
+void BM_CompareFlows(benchmark::State& state) {
+  const View& v = view(width(state), height(state));
+  FlowField gt, di;
+  groundTruthWithVisibility(hills(), v.base, v.target, v.frame.depth, gt);
+  depthImageWarp(v.base.intrinsics, v.frame.depth, benchMotion(), di);
+  MetricsScratch scratch;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(compareFlows(gt, di, v.frame.depth, gt.mask, scratch));
+  }
+  // u, v of both flows, depth, mask read; EPE written and read back, compacted copies.
+  setCounters(state, v.frame.pixelCount(), 8.0 + 8.0 + 4.0 + 1.0 + 16.0 + 16.0);
+}
+
+/// The longest-interval search's statistic alone (meanEndpointErrorAll) on the same inputs.
+void BM_MeanEndpointErrorAll(benchmark::State& state) {
+  const View& v = view(width(state), height(state));
+  FlowField gt, di;
+  groundTruthFlow(v.base.intrinsics, v.frame.depth, benchTargetFromBase(v), gt);
+  depthImageWarp(v.base.intrinsics, v.frame.depth, benchMotion(), di);
+  MetricsScratch scratch;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(meanEndpointErrorAll(gt, di, v.frame.depth, scratch));
+  }
+  setCounters(state, v.frame.pixelCount(), 8.0 + 8.0 + 4.0 + 1.0);
+}
+
 void BM_DepthImageWarp(benchmark::State& state) {
   const View& v = view(width(state), height(state));
   const Motion p = benchMotion();
@@ -329,7 +372,18 @@ void sizesAndIsas(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(BM_GroundTruthKernel)->Apply(sizesAndIsas);
-BENCHMARK(BM_GroundTruthWithOcclusion)->Apply(sizes);
+// The two visibility benchmarks are a contract (docs/design.md §7, read by an outside check as
+// BM_GroundTruthWithOcclusion/W/H and BM_PrimaryRender/W/H): UseRealTime() would append
+// "/real_time" to their names, so they keep the default name and the ratio is read from the
+// JSON's real_time field, which Google Benchmark reports for every benchmark.
+void contractSizes(benchmark::internal::Benchmark* b) {
+  b->Args({320, 240})->Args({1920, 1080});
+  b->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", minimum);
+}
+BENCHMARK(BM_GroundTruthWithOcclusion)->Apply(contractSizes);
+BENCHMARK(BM_PrimaryRender)->Apply(contractSizes);
+BENCHMARK(BM_CompareFlows)->Apply(sizes);
+BENCHMARK(BM_MeanEndpointErrorAll)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarp)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarpIsa)->Apply(sizesAndIsas);
 BENCHMARK(BM_DepthImageWarpIncremental)->Apply(sizes);
