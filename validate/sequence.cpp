@@ -196,11 +196,12 @@ class SequenceRunner {
     }
     {
       ScopedPhase phase(options_.profile, "metrics");
-      rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth);
+      // One scratch for all of them: no per-call allocation of the EPE and selection buffers.
+      rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth, gt_.mask, scratch_);
       rec.metrics[kLinearization] = compareFlows(di_, lf_, depth, gt_.mask, scratch_);
-      rec.metrics[kTotal] = compareFlows(gt_, lf_, depth);
-      rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth);
-      rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth);
+      rec.metrics[kTotal] = compareFlows(gt_, lf_, depth, gt_.mask, scratch_);
+      rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth, gt_.mask, scratch_);
+      rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth, gt_.mask, scratch_);
       compareCandidate(rec);
     }
     if (options_.imageMetrics) measureImage(target, rec);
