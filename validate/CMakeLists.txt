@@ -3,12 +3,12 @@
 warpcheck_library(validate HEADER_DIR validate
   HEADERS
     experiment.h experiment_runner.h gain.h metrics.h refresh_predictor.h run_metadata.h
-    sequence.h validation.h warp.h image_metrics.h image_warp.h covisibility.h
+    sequence.h validation.h warp.h image_metrics.h image_warp.h covisibility.h phase_profile.h
     subprocess_warp.h plugin_warp.h warp_plugin.h
   SOURCES
     experiment.cpp experiment_runner.cpp gain.cpp metrics.cpp refresh_predictor.cpp
     run_metadata.cpp sequence.cpp validation.cpp warp.cpp image_metrics.cpp image_warp.cpp
-    covisibility.cpp subprocess_warp.cpp plugin_warp.cpp
+    covisibility.cpp phase_profile.cpp subprocess_warp.cpp plugin_warp.cpp
   PUBLIC warpcheck::flow
   PRIVATE OpenImageIO::OpenImageIO ${CMAKE_DL_LIBS})
 target_compile_definitions(warpcheck_validate PRIVATE

@@ -26,6 +26,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+/// Memory the search's depth cache may hold (bytes): 1 GiB is 3 500 frames at 320x240, 130 at
+/// 1080p.
+constexpr size_t kSearchDepthBudgetBytes = size_t(1) << 30;
+
 double secondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -80,6 +84,10 @@ class SequenceRunner {
     result_.fps = path.fps;
   }
 
+  /// Depth of every frame the run ray traced (bases and image-metric renders), kept for the
+  /// longest-interval search when it is asked for: it then renders no frame a second time.
+  std::map<int, std::vector<float>>& frameDepths() { return frameDepths_; }
+
   SequenceResult run() {
     const int frames = int(path_.worldFromCamera.size());
     int previousInterval = spec_.refresh.initialInterval;
@@ -123,8 +131,13 @@ class SequenceRunner {
     base_.frame = k;
     RenderOptions ro;
     ro.depthOnly = !options_.imageMetrics;
-    base_.image = render(scene_, path_.cameraAt(k), ro);
+    {
+      ScopedPhase phase(options_.profile, "base_render");
+      base_.image = render(scene_, path_.cameraAt(k), ro);
+    }
     result_.fallback += base_.image.fallback;
+    keepDepth(k, base_.image.depth);
+    ScopedPhase phase(options_.profile, "base_setup");
     base_.command = commandedMotion(path_, k);
     base_.p0 = linearizationPoint(base_.command, expected);
     const Intrinsics& in = path_.intrinsics;
@@ -162,26 +175,37 @@ class SequenceRunner {
     base_.warpedMotions.push_back(rec.p);
 
     const Camera baseCamera = path_.cameraAt(base_.frame), target = path_.cameraAt(k);
+    // groundTruthWithVisibility's two steps, timed apart for the profile.
     rec.groundTruthS = timeOnce([&] {
+      const glm::dmat4 g = targetFromBase(baseCamera.worldFromCamera, target.worldFromCamera);
+      {
+        ScopedPhase phase(options_.profile, "ground_truth");
+        groundTruthFlow(in, depth, g, gt_);
+      }
       if (options_.occlusion) {
-        result_.fallback += groundTruthWithVisibility(scene_, baseCamera, target, depth, gt_, {});
-      } else {
-        groundTruthFlow(in, depth,
-                        targetFromBase(baseCamera.worldFromCamera, target.worldFromCamera), gt_);
+        ScopedPhase phase(options_.profile, "occlusion");
+        result_.fallback += markOcclusions(scene_, baseCamera, target, depth, gt_, {});
       }
     });
-    rec.diS = timeOnce([&] { depthImageWarp(in, depth, rec.p, di_); });
-    rec.lfS = timeOnce([&] { evaluate(base_.lf, rec.p, lf_); });
-    rec.diIncrementalS = timeOnce([&] { base_.diIncremental->next(diIncremental_); });
-    rec.lfIncrementalS = timeOnce([&] { base_.lfIncremental->next(lfIncremental_); });
-
-    rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth);
-    rec.metrics[kLinearization] = compareFlows(di_, lf_, depth, gt_.mask, scratch_);
-    rec.metrics[kTotal] = compareFlows(gt_, lf_, depth);
-    rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth);
-    rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth);
-    compareCandidate(rec);
+    {
+      ScopedPhase phase(options_.profile, "models");
+      rec.diS = timeOnce([&] { depthImageWarp(in, depth, rec.p, di_); });
+      rec.lfS = timeOnce([&] { evaluate(base_.lf, rec.p, lf_); });
+      rec.diIncrementalS = timeOnce([&] { base_.diIncremental->next(diIncremental_); });
+      rec.lfIncrementalS = timeOnce([&] { base_.lfIncremental->next(lfIncremental_); });
+    }
+    {
+      ScopedPhase phase(options_.profile, "metrics");
+      // One scratch for all of them: no per-call allocation of the EPE and selection buffers.
+      rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth, gt_.mask, scratch_);
+      rec.metrics[kLinearization] = compareFlows(di_, lf_, depth, gt_.mask, scratch_);
+      rec.metrics[kTotal] = compareFlows(gt_, lf_, depth, gt_.mask, scratch_);
+      rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth, gt_.mask, scratch_);
+      rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth, gt_.mask, scratch_);
+      compareCandidate(rec);
+    }
     if (options_.imageMetrics) measureImage(target, rec);
+    ScopedPhase phase(options_.profile, "worst_frame");
     keepIfWorst(rec);
     result_.frames.push_back(std::move(rec));
   }
@@ -189,8 +213,13 @@ class SequenceRunner {
   /// Splats the base image by the linearized flow and compares it with frame k ray traced:
   /// PSNR on covered pixels whose source is visible (`noc`), and the hole fraction.
   void measureImage(const Camera& target, FrameRecord& rec) {
-    renderInto(scene_, target, {}, truth_);
+    {
+      ScopedPhase phase(options_.profile, "image_render");
+      renderInto(scene_, target, {}, truth_);
+    }
     result_.fallback += truth_.fallback;
+    keepDepth(rec.frame, truth_.depth);
+    ScopedPhase phase(options_.profile, "splat_psnr");
     // Forward motion stretches the image; like the paper (§4.1) we fill the stretch, here with
     // the 2x2 footprint, when points approach the camera (Tz < 0).
     SplatOptions so;
@@ -205,6 +234,16 @@ class SequenceRunner {
     }
     rec.psnrDb = psnrCovered(s.rgb, truth.rgb, 3, s.covered, visibleSource);
     rec.holeFraction = holeFraction(s.covered, {});
+  }
+
+  /// Keeps frame k's depth for the search, within kSearchDepthBudgetBytes: past it the search
+  /// renders what it lacks, so a long high-resolution sequence does not hold every frame.
+  void keepDepth(int k, const std::vector<float>& depth) {
+    if (!options_.searchLongestInterval) return;
+    const size_t bytes = depth.size() * sizeof(float);
+    if (keptDepthBytes_ + bytes > kSearchDepthBudgetBytes) return;
+    keptDepthBytes_ += bytes;
+    frameDepths_.emplace(k, depth);
   }
 
   /// Compares a user's flow for this (base, frame) pair with the ground truth, if one exists.
@@ -265,6 +304,7 @@ class SequenceRunner {
   /// Times each model over the interval's warped frames. Buffers persist across intervals,
   /// as in a renderer that refreshes in place (allocation is not part of the warp's cost).
   void timeInterval() {
+    ScopedPhase phase(options_.profile, "timing_passes");
     const Intrinsics& in = path_.intrinsics;
     const std::span<const float> depth = base_.image.depth;
     const std::vector<Motion>& ps = base_.warpedMotions;
@@ -330,22 +370,29 @@ class SequenceRunner {
   IncrementalDepthImageWarp timingDi_;
   IncrementalLinearizedFlow timingLfIncremental_;
   MetricsScratch scratch_;
+  std::map<int, std::vector<float>> frameDepths_;
+  size_t keptDepthBytes_ = 0;
 };
 
 /// Max per-frame total mean error of an open-loop run at interval N (early exit above
 /// `limit`), ground truth without occlusion rays: the `all` set does not depend on occlusion.
 double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int interval, double limit,
-                             std::map<int, Frame>& depthCache) {
+                             std::map<int, std::vector<float>>& depthCache,
+                             PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   const Intrinsics& in = path.intrinsics;
   FlowField gt, lf;
+  MetricsScratch scratch;
   double worst = 0;
   for (int base = 0; base < frames; base += interval) {
     auto it = depthCache.find(base);
     if (it == depthCache.end()) {
-      it = depthCache.emplace(base, render(scene, path.cameraAt(base), {.depthOnly = true})).first;
+      ScopedPhase phase(profile, "search_render");
+      it = depthCache.emplace(base, render(scene, path.cameraAt(base), {.depthOnly = true}).depth)
+               .first;
     }
-    const std::span<const float> depth = it->second.depth;
+    ScopedPhase phase(profile, "search_flow_metrics");
+    const std::span<const float> depth = it->second;
     const LinearizedFlow lfParams =
         linearize(in, depth, linearizationPoint(commandedMotion(path, base), interval));
     for (int k = base + 1; k < std::min(base + interval, frames); ++k) {
@@ -354,7 +401,8 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
           in, depth,
           targetFromBase(path.worldFromCamera[size_t(base)], path.worldFromCamera[size_t(k)]), gt);
       evaluate(lfParams, p, lf);
-      const double m = compareFlows(gt, lf, depth).all.meanPx;
+      // Only the all-set mean is used: the same sums as compareFlows, nothing else.
+      const double m = meanEndpointErrorAll(gt, lf, depth, scratch);
       if (std::isfinite(m)) worst = std::max(worst, m);
       if (worst > limit) return worst;
     }
@@ -362,13 +410,22 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
   return worst;
 }
 
+/// longestIntervalUnder with a cache of frame depths (frame index -> depth) that it reads and
+/// fills.
+std::pair<int, bool> longestIntervalSearch(const Scene& scene, const CameraPath& path,
+                                           double thresholdPx,
+                                           std::map<int, std::vector<float>>& depthCache,
+                                           PhaseProfile* profile);
+
 }  // namespace
 
 SequenceResult runSequence(const Scene& scene, const CameraPath& path, const SequenceSpec& spec,
                            const RunOptions& options) {
-  SequenceResult result = SequenceRunner(scene, path, spec, options).run();
+  SequenceRunner runner(scene, path, spec, options);
+  SequenceResult result = runner.run();
   if (options.searchLongestInterval) {
-    const auto [n, capped] = longestIntervalUnder(scene, path, options.searchThresholdPx);
+    const auto [n, capped] = longestIntervalSearch(scene, path, options.searchThresholdPx,
+                                                   runner.frameDepths(), options.profile);
     result.longestIntervalUnderThreshold = n;
     result.longestIntervalCapped = capped;
   }
@@ -376,11 +433,20 @@ SequenceResult runSequence(const Scene& scene, const CameraPath& path, const Seq
 }
 
 std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& path,
-                                          double thresholdPx) {
+                                          double thresholdPx, PhaseProfile* profile) {
+  std::map<int, std::vector<float>> depthCache;
+  return longestIntervalSearch(scene, path, thresholdPx, depthCache, profile);
+}
+
+namespace {
+
+std::pair<int, bool> longestIntervalSearch(const Scene& scene, const CameraPath& path,
+                                           double thresholdPx,
+                                           std::map<int, std::vector<float>>& depthCache,
+                                           PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
-  std::map<int, Frame> depthCache;
   auto passes = [&](int n) {
-    return maxTotalErrorOpenLoop(scene, path, n, thresholdPx, depthCache) <= thresholdPx;
+    return maxTotalErrorOpenLoop(scene, path, n, thresholdPx, depthCache, profile) <= thresholdPx;
   };
   int good = 1, bad = 0;  // N = 1 warps nothing and always passes
   for (int n = 2;; n *= 2) {
@@ -401,5 +467,7 @@ std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& 
   }
   return {good, false};
 }
+
+}  // namespace
 
 }  // namespace warpcheck

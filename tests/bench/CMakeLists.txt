@@ -21,3 +21,6 @@ target_compile_definitions(bench_image_metrics PRIVATE WARPCHECK_SOURCE_DIR="${P
 add_executable(bench_sweep bench_sweep.cpp)
 target_link_libraries(bench_sweep PRIVATE warpcheck::sweep benchmark::benchmark warpcheck_warnings)
 target_compile_definitions(bench_sweep PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The metrics pass (validate) is measured beside the models in bench_flow.
+target_link_libraries(bench_flow PRIVATE warpcheck::validate)
