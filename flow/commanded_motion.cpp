@@ -25,4 +25,16 @@ CommandedMotion commandedMotion(const CameraPath& path, int base) {
   return m;
 }
 
+const char* linearizationRuleName(LinearizationRule rule) {
+  switch (rule) {
+    case LinearizationRule::kStart:
+      return "start";
+    case LinearizationRule::kEnd:
+      return "end";
+    case LinearizationRule::kHalf:
+      break;
+  }
+  return "half";
+}
+
 }  // namespace warpcheck

@@ -31,10 +31,22 @@ bool isAccelerated(double dp, double ddp, double pFirst);
 /// three are zero. ddp is zeroed per DOF unless isAccelerated().
 CommandedMotion commandedMotion(const CameraPath& path, int base);
 
+/// Where in the expected refresh interval the linearized flow is linearized (docs/design.md §3):
+/// at half of it (the paper's rule, §4.1: the error is smallest on average over the interval),
+/// at its start (p0 = 0, the Jacobian at the identity) or at its end (exact at the last frame).
+enum class LinearizationRule { kHalf, kStart, kEnd };
+
+/// "half", "start", "end".
+const char* linearizationRuleName(LinearizationRule rule);
+
 /// The linearization point for an expected refresh interval of `expectedInterval` frames:
-/// the commanded motion at half of it (paper §4.1; docs/design.md §3).
-inline Motion linearizationPoint(const CommandedMotion& command, double expectedInterval) {
-  return command.at(0.5 * expectedInterval);
+/// the commanded motion at the fraction of it that `rule` names.
+inline Motion linearizationPoint(const CommandedMotion& command, double expectedInterval,
+                                 LinearizationRule rule = LinearizationRule::kHalf) {
+  // The start is the identity exactly, not the extrapolated at(0) (which is 0 only up to the
+  // rounding of the poses' differences).
+  if (rule == LinearizationRule::kStart) return Motion();
+  return command.at((rule == LinearizationRule::kEnd ? 1.0 : 0.5) * expectedInterval);
 }
 
 }  // namespace warpcheck

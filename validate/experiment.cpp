@@ -60,6 +60,12 @@ SequenceSpec parseSequence(JsonObject o, const fs::path& baseDir, const RefreshP
                                s.name, *problem));
   }
   s.refresh = o.has("refresh") ? parseRefresh(o.object("refresh"), defaults) : defaults;
+  if (o.has("linearization")) {
+    const std::string rule = o.choice("linearization", {"half", "start", "end"});
+    s.linearization = rule == "start" ? LinearizationRule::kStart
+                      : rule == "end" ? LinearizationRule::kEnd
+                                      : LinearizationRule::kHalf;
+  }
   if (o.has("candidate")) {
     const std::string given = o.string("candidate");
     const fs::path dir = fs::path(given).is_absolute() ? fs::path(given) : baseDir / given;

@@ -3,6 +3,7 @@
 /// warp models, the refresh policy and linearization rule, and which outputs to write.
 /// Strictly validated like every input (docs/design.md §8); keys are documented in docs/formats.md.
 #include <nlohmann/json.hpp>
+#include <warpcheck/flow/commanded_motion.h>
 
 #include <optional>
 #include <string>
@@ -29,6 +30,8 @@ struct SequenceSpec {
   std::string name;      ///< e.g. "Tx"; defaults to the path file's stem
   std::string pathFile;  ///< resolved against the experiment file's directory
   RefreshPolicy refresh;
+  /// Where p0 sits in the expected interval ("linearization": "half" | "start" | "end").
+  LinearizationRule linearization = LinearizationRule::kHalf;
   /// Optional user warp to judge: a directory mirroring a dataset's flow/ names,
   /// BBBBBB-KKKKKK.{exr,flo,png,npy,pfm} (docs/design.md §5); frames without a file are skipped.
   std::string candidateDir;

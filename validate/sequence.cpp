@@ -139,7 +139,7 @@ class SequenceRunner {
     keepDepth(k, base_.image.depth);
     ScopedPhase phase(options_.profile, "base_setup");
     base_.command = commandedMotion(path_, k);
-    base_.p0 = linearizationPoint(base_.command, expected);
+    base_.p0 = linearizationPoint(base_.command, expected, spec_.linearization);
     const Intrinsics& in = path_.intrinsics;
     base_.lf = linearize(in, base_.image.depth, base_.p0);
     base_.diIncremental.emplace(in, base_.image.depth, base_.command.pFirst, base_.command.dp,

@@ -63,6 +63,27 @@ TEST_F(CliSweepTest, UnshardedRunMergesEveryJobInGridOrder) {
   EXPECT_TRUE(fs::exists(dir_ / "a/report/sweep.html"));
 }
 
+TEST_F(CliSweepTest, LinearizationAxisReachesTheEngine) {
+  // Tz at constant velocity, interval 3 (frames 1 and 2 warped): with p0 at the interval's end
+  // the linearization error is largest at frame 1; at its start, at frame 2. Both are non-zero
+  // and differ from each other, and the jobs have different ids.
+  const std::string sweep = write("lin.json", R"({"name": "lin", "frames": 6,
+    "scene": ")" + kData + R"(/tiny_scene.json", "paths": {"Tz": ")" + kData + R"(/tiny_tz.json"},
+    "axes": {"dof": ["Tz"], "refresh": [3], "linearization": ["start", "end"]}})");
+  const auto r = run("sweep '" + sweep + "' --out '" + path("lin") + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const auto rows = parseCsv(test::readText(dir_ / "lin/sweep.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1][4], "start");
+  EXPECT_EQ(rows[2][4], "end");
+  EXPECT_NE(rows[1][0], rows[2][0]);
+  const size_t maxLin = 18;
+  const double start = std::stod(rows[1][maxLin]), end = std::stod(rows[2][maxLin]);
+  EXPECT_GT(start, 1e-4);
+  EXPECT_GT(end, 1e-4);
+  EXPECT_NE(start, end);
+}
+
 TEST_F(CliSweepTest, ShardsInAnyOrderMergeToTheSameCsv) {
   ASSERT_EQ(run("sweep '" + kSweep + "' --out '" + path("whole") + "'").exitCode, 0);
   for (const char* shard : {"3/3", "1/3"}) {

@@ -70,6 +70,22 @@ TEST(Experiment, ResolutionAndThresholdCapsNameFileAndPath) {
   EXPECT_EQ(t.whatPart(), "1e+308 is outside (0, 10000]");
 }
 
+TEST(Experiment, LinearizationRuleIsOneOfThreeNamedValues) {
+  const nlohmann::json seq = {{"path", "../paths/tz.json"}, {"linearization", "end"}};
+  EXPECT_EQ(parseExperiment(withSequences(nlohmann::json::array({seq})), kFile).sequences[0].linearization,
+            LinearizationRule::kEnd);
+  nlohmann::json plain = seq;
+  plain.erase("linearization");
+  EXPECT_EQ(parseExperiment(withSequences(nlohmann::json::array({plain})), kFile).sequences[0].linearization,
+            LinearizationRule::kHalf);
+  nlohmann::json bad = seq;
+  bad["linearization"] = "middle";
+  const InputError e = errorOf(withSequences(nlohmann::json::array({bad})));
+  EXPECT_NE(std::string(e.what()).find("/sequences/0/linearization"), std::string::npos)
+      << e.what();
+  EXPECT_NE(std::string(e.what()).find("middle"), std::string::npos) << e.what();
+}
+
 TEST(Experiment, PathThatIsADirectoryIsSaidToBeOne) {
   const InputError e = errorOf(withSequences({{{"path", "../paths"}}}));
   EXPECT_EQ(e.where(), "/sequences/0/path");

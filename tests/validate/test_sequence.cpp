@@ -146,6 +146,36 @@ TEST_F(SequenceTest, ErrorGrowsWithinAnIntervalAndIsParabolicForTz) {
   EXPECT_GT(lin(19), lin(15));
 }
 
+TEST_F(SequenceTest, LinearizationRuleMovesP0AndWhereTheErrorIsSmallest) {
+  // Tz at constant velocity, open loop every 20 frames. "start": p0 is the identity exactly and
+  // the linearization error grows through the interval; "end": p0 is the motion over the whole
+  // interval (twice the half rule's, the velocity being constant) and the error shrinks
+  // towards the interval's end; "half" is the default (the paper's rule).
+  const CameraPath p = path("tz", 160, 21);
+  SequenceSpec start = openLoop(20), end = openLoop(20);
+  start.linearization = LinearizationRule::kStart;
+  end.linearization = LinearizationRule::kEnd;
+  const SequenceResult half = runSequence(*scene_, p, openLoop(20), quick());
+  const SequenceResult s = runSequence(*scene_, p, start, quick());
+  const SequenceResult e = runSequence(*scene_, p, end, quick());
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(s.frames[5].p0[i], 0.0) << i;
+    EXPECT_NEAR(e.frames[5].p0[i], 2 * half.frames[5].p0[i], 1e-9 * std::abs(e.frames[5].p0[2]))
+        << i;
+  }
+  EXPECT_LT(e.frames[5].p0[2], 0.0);  // flying forward: Tz < 0
+  const auto lin = [](const SequenceResult& r, int k) {
+    return r.frames[size_t(k)].metrics[kLinearization].all.meanPx;
+  };
+  EXPECT_LT(lin(s, 1), lin(s, 10));
+  EXPECT_LT(lin(s, 10), lin(s, 19));
+  EXPECT_LT(lin(e, 19), lin(e, 10));
+  EXPECT_LT(lin(e, 10), lin(e, 1));
+  // The ground truth and the depth-image warp do not depend on p0.
+  EXPECT_EQ(s.frames[7].metrics[kSmallRotation].all.meanPx,
+            e.frames[7].metrics[kSmallRotation].all.meanPx);
+}
+
 TEST_F(SequenceTest, ClosedLoopFullFlybyStaysUnderThresholdWithinPredictorError) {
   // Half resolution halves the pixel errors, so 0.25 px here corresponds to the paper's 0.5 px.
   SequenceSpec spec;

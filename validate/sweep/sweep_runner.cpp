@@ -50,6 +50,10 @@ ExperimentConfig experimentFor(const SweepJob& job, const std::string& dir) {
   s.name = c["path"]["name"].get<std::string>();
   s.pathFile = dir + "/path.json";
   s.refresh = refreshFrom(c["refresh"]);
+  const std::string rule = c["linearization"].get<std::string>();
+  s.linearization = rule == "start" ? LinearizationRule::kStart
+                    : rule == "end" ? LinearizationRule::kEnd
+                                    : LinearizationRule::kHalf;
   e.sequences.push_back(s);
   e.occlusion = run["occlusion"].get<bool>();
   e.imageMetrics = run["image_metrics"].get<bool>();
