@@ -158,27 +158,7 @@ class ImageDirWarp : public Warp {
   /// one is an InputError naming both (as the flow candidate directory).
   void prepare(const DatasetIndex& dataset) override {
     (void)dataset;
-    const std::vector<std::string> exts = readableImageExtensions();
-    std::error_code ec;
-    std::vector<std::string> names;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {
-      const std::string name = e.path().filename().string();
-      if (name.empty() || name[0] == '.') continue;  // hidden, e.g. AtomicOutput temporaries
-      const std::string ext = lowercase(e.path().extension().string());
-      if (std::binary_search(exts.begin(), exts.end(), ext)) names.push_back(name);
-    }
-    if (ec) throw InputError(dir_, "--images", fmt::format("cannot list ({})", ec.message()));
-    std::sort(names.begin(), names.end());  // directory order is not deterministic
-    files_.clear();
-    for (const std::string& name : names) {
-      const std::string stem = fs::path(name).stem().string();
-      auto [it, inserted] = files_.emplace(stem, name);
-      if (!inserted) {
-        throw InputError(dir_ + "/" + name, "--images",
-                         fmt::format("two warped images for pair {}: {} and {}; keep one", stem,
-                                     it->second, name));
-      }
-    }
+    files_ = pairFilesInDirectory(dir_, readableImageExtensions(), "--images", "warped images");
   }
 
   WarpOutput warp(const WarpInput& input) const override {

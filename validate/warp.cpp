@@ -44,6 +44,37 @@ std::string lowercase(std::string s) {
   return s;
 }
 
+}  // namespace
+
+std::map<std::string, std::string> pairFilesInDirectory(const std::string& dir,
+                                                        const std::vector<std::string>& extensions,
+                                                        const char* option, const char* what) {
+  std::error_code ec;
+  std::vector<std::string> names;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || name[0] == '.') continue;  // hidden, e.g. AtomicOutput temporaries
+    const std::string ext = lowercase(e.path().extension().string());
+    if (std::find(extensions.begin(), extensions.end(), ext) != extensions.end())
+      names.push_back(name);
+  }
+  if (ec) throw InputError(dir, option, fmt::format("cannot list ({})", ec.message()));
+  std::sort(names.begin(), names.end());  // directory order is not deterministic
+  std::map<std::string, std::string> files;
+  for (const std::string& name : names) {
+    const std::string stem = fs::path(name).stem().string();
+    auto [it, inserted] = files.emplace(stem, name);
+    if (!inserted) {
+      throw InputError(dir + "/" + name, option,
+                       fmt::format("two {} for pair {}: {} and {}; keep one", what, stem,
+                                   it->second, name));
+    }
+  }
+  return files;
+}
+
+namespace {
+
 class CandidateDirWarp : public Warp {
  public:
   CandidateDirWarp(std::string dir, std::string exrModel)
@@ -70,30 +101,8 @@ class CandidateDirWarp : public Warp {
   /// (case-insensitive); a second one is an InputError naming both.
   void prepare(const DatasetIndex& dataset) override {
     (void)dataset;
-    files_.clear();  // a Warp may judge several datasets, or one twice
-    std::error_code ec;
-    std::vector<std::string> names;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir_, ec)) {
-      const std::string name = e.path().filename().string();
-      if (name.empty() || name[0] == '.') continue;  // hidden, e.g. AtomicOutput temporaries
-      const std::string ext = lowercase(e.path().extension().string());
-      if (std::find(std::begin(kFlowExtensions), std::end(kFlowExtensions), ext) ==
-          std::end(kFlowExtensions)) {
-        continue;
-      }
-      names.push_back(name);
-    }
-    if (ec) throw InputError(dir_, "--candidate", fmt::format("cannot list ({})", ec.message()));
-    std::sort(names.begin(), names.end());  // directory order is not deterministic
-    for (const std::string& name : names) {
-      const std::string stem = fs::path(name).stem().string();
-      auto [it, inserted] = files_.emplace(stem, name);
-      if (!inserted) {
-        throw InputError(dir_ + "/" + name, "--candidate",
-                         fmt::format("two candidate files for pair {}: {} and {}; keep one", stem,
-                                     it->second, name));
-      }
-    }
+    files_ = pairFilesInDirectory(dir_, {std::begin(kFlowExtensions), std::end(kFlowExtensions)},
+                                  "--candidate", "candidate files");
   }
 
   WarpOutput warp(const WarpInput& input) const override {

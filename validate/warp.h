@@ -9,6 +9,7 @@
 #include <warpcheck/raytrace/frame.h>
 
 #include <glm/glm.hpp>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -75,6 +76,14 @@ class Warp {
   /// Throws InputError for input that makes the whole run invalid.
   virtual WarpOutput warp(const WarpInput& input) const = 0;
 };
+
+/// The per-pair files of `dir`: stem BBBBBB-KKKKKK → file name, for the non-hidden files whose
+/// lower-case extension is in `extensions`, scanned in sorted order. A second file for one stem
+/// is an InputError naming both (`option` is the flag that gave `dir`, `what` names the files in
+/// the message, e.g. "candidate files").
+std::map<std::string, std::string> pairFilesInDirectory(const std::string& dir,
+                                                        const std::vector<std::string>& extensions,
+                                                        const char* option, const char* what);
 
 /// Flow files `dir/BBBBBB-KKKKKK.<ext>`, any format readFlowFile reads (.exr .flo .png .npy .pfm,
 /// case-insensitive); `exrModel` selects the `.exr` channels `flow.<exrModel>.u/.v`. A pair

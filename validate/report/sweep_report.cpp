@@ -1,3 +1,4 @@
+#include <warpcheck/validate/report/report_pages.h>
 #include <warpcheck/validate/report/sweep_report.h>
 
 #include <fmt/format.h>
@@ -26,24 +27,8 @@ using report::shortText;
 
 std::string esc(std::string_view s) { return svg::escapeXml(s); }
 
-// The run report's look (validate/report/report_html.cpp), for a page of tables and charts.
-constexpr const char* kCss = R"(
-body { font-family: "DejaVu Sans", Arial, Helvetica, sans-serif; margin: 20px auto; max-width: 1180px; color: #111; line-height: 1.4; padding: 0 12px; }
-h1 { font-size: 24px; margin-bottom: 4px; }
-h2 { font-size: 20px; border-bottom: 2px solid #0072B2; padding-bottom: 2px; margin-top: 32px; }
-h3 { font-size: 16px; margin-bottom: 6px; }
-table { border-collapse: collapse; margin: 8px 0 12px 0; font-size: 13px; }
-th, td { border: 1px solid #bbb; padding: 3px 7px; }
-th { background: #eef3f8; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
-td.over { background: #fde0d0; }
-.charts { display: flex; flex-wrap: wrap; gap: 14px; align-items: flex-start; }
-figure { margin: 0 0 10px 0; }
-.charts figure { width: 575px; }
-figcaption { font-size: 12px; color: #333; max-width: 760px; }
-p.note { background: #fff6e0; border-left: 4px solid #E69F00; padding: 4px 8px; font-size: 13px; }
-nav a { margin-right: 10px; }
-)";
+/// The run report's style sheet (report_pages.h) plus the planner's over-threshold cells.
+std::string sweepCss() { return std::string(report::reportCss()) + "td.over { background: #fde0d0; }\n"; }
 
 /// One row of sweep.csv by column name.
 struct JobRow {
@@ -372,7 +357,7 @@ std::string sweepReportHtml(const std::string& csvText, const std::string& manif
   const std::string name = manifest.value("name", std::string("sweep"));
   std::string h = "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n"
                   "<head><meta charset=\"utf-8\"/><title>warpcheck sweep " + esc(name) +
-                  "</title><style>" + kCss + "</style></head>\n<body>\n";
+                  "</title><style>" + sweepCss() + "</style></head>\n<body>\n";
   h += fmt::format("<h1>warpcheck sweep: {}</h1>\n<p>{}</p>\n", esc(name),
                    esc(manifest.value("description", std::string())));
   h += fmt::format("<p>{} jobs ({} failed) from {}, warpcheck {}; threshold {} px (max over "
