@@ -552,6 +552,19 @@ void detail::groundTruthFlowWith(VectorIsa isa, const Intrinsics& intr,
   if (badDepth.load()) throwBadDepth(intr, baseDepth);
 }
 
+namespace {
+
+/// markOcclusions' working buffers: the 4x4 tiles holding a Visible pixel and one lane per
+/// pixel of them.
+struct OcclusionBuffers {
+  std::vector<uint8_t> tileHasVisible;
+  std::vector<uint32_t> tiles;
+  std::vector<glm::vec3> directions;
+  std::vector<uint8_t> valid, occluded;
+};
+
+}  // namespace
+
 ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
                                    std::span<const float> baseDepth, FlowField& inout,
                                    const OcclusionOptions& options) {
@@ -584,20 +597,30 @@ ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const
     const size_t k = size_t(j) * size_t(intr.width) + size_t(i);
     return inout.mask[k] == uint8_t(PixelClass::Visible) ? (long long)k : -1;
   };
-  std::vector<uint32_t> tiles;
-  for (uint32_t t = 0; t < uint32_t(tilesX * tilesY); ++t) {
-    for (int lane = 0; lane < kLanes; ++lane) {
-      if (pixelOf(t, lane) >= 0) {
-        tiles.push_back(t);
-        break;
-      }
-    }
-  }
+  // Buffers kept per thread between calls: a sequence marks occlusions frame after frame at one
+  // size, and fresh buffers cost page faults (a tenth of the pass at 1080p).
+  // (The lambdas below reach them through references: a thread_local named inside a TBB task
+  // would be the worker thread's own copy.)
+  thread_local OcclusionBuffers buffers;
+  std::vector<uint8_t>& tileHasVisible = buffers.tileHasVisible;
+  tileHasVisible.resize(size_t(tilesX) * size_t(tilesY));
+  tbb::parallel_for(size_t(0), tileHasVisible.size(), [&](size_t t) {
+    uint8_t any = 0;
+    for (int lane = 0; lane < kLanes && !any; ++lane) any = pixelOf(uint32_t(t), lane) >= 0;
+    tileHasVisible[t] = any;
+  });
+  std::vector<uint32_t>& tiles = buffers.tiles;
+  tiles.clear();
+  for (size_t t = 0; t < tileHasVisible.size(); ++t)
+    if (tileHasVisible[t]) tiles.push_back(uint32_t(t));
   const glm::dvec3 origin = target.position();
   const glm::dmat4& worldFromBase = base.worldFromCamera;
   const size_t lanes = tiles.size() * kLanes;
-  std::vector<glm::vec3> directions(lanes);
-  std::vector<uint8_t> valid(lanes), occluded(lanes);
+  std::vector<glm::vec3>& directions = buffers.directions;
+  std::vector<uint8_t>&valid = buffers.valid, &occluded = buffers.occluded;
+  directions.resize(lanes);
+  valid.resize(lanes);
+  occluded.resize(lanes);
   tbb::parallel_for(size_t(0), tiles.size(), [&](size_t s) {
     for (int lane = 0; lane < kLanes; ++lane) {
       const long long k = pixelOf(tiles[s], lane);

@@ -33,13 +33,19 @@ double differenceOfProducts(double a, double b, double c, double d) {
 }
 
 // Index i of the cell [lines[i], lines[i + 1]) holding `coord`, clamped to [0, cells - 1]; the
-// lines are increasing and almost evenly spaced, so the first guess is within one cell.
-int cellIndex(const double* lines, int cells, double coord) {
-  const double spacing = lines[1] - lines[0];
-  int i = int(std::clamp(std::floor((coord - lines[0]) / spacing), 0.0, double(cells - 1)));
+// lines are increasing and almost evenly spaced, so the first guess is within one cell, and the
+// walks below make the result exact whatever the guess (so `invSpacing` need not be exact).
+int cellIndex(const double* lines, int cells, double coord, double invSpacing) {
+  // Truncation is the floor for a positive guess; anything else (and NaN) starts at cell 0.
+  const double guess = (coord - lines[0]) * invSpacing;
+  int i = guess > 0 ? int(std::min(guess, double(cells - 1))) : 0;
   while (i > 0 && coord < lines[i]) --i;
   while (i < cells - 1 && coord >= lines[i + 1]) ++i;
   return i;
+}
+
+int cellIndex(const double* lines, int cells, double coord) {
+  return cellIndex(lines, cells, coord, 1.0 / (lines[1] - lines[0]));
 }
 
 // A 2-D grid: cell (i, j) spans [x[i], x[i + 1]] x [y[j], y[j + 1]].
@@ -259,6 +265,22 @@ HeightfieldTracer::HeightfieldTracer(const Heightfield& hf)
     }
   }
   buildSuperblocks();
+  xInvSpacing_ = 1.0 / (xLines_[1] - xLines_[0]);
+  yInvSpacing_ = 1.0 / (yLines_[1] - yLines_[0]);
+  double slopeX = 0, slopeY = 0;
+  for (int iy = 0; iy < hf.rows(); ++iy) {
+    for (int ix = 0; ix < hf.cols(); ++ix) {
+      const double h = hf.at(ix, iy);
+      if (ix + 1 < hf.cols())
+        slopeX = std::max(slopeX, std::abs(hf.at(ix + 1, iy) - h) /
+                                      (xLines_[size_t(ix) + 1] - xLines_[size_t(ix)]));
+      if (iy + 1 < hf.rows())
+        slopeY = std::max(slopeY, std::abs(hf.at(ix, iy + 1) - h) /
+                                      (yLines_[size_t(iy) + 1] - yLines_[size_t(iy)]));
+    }
+  }
+  // Widened against the rounding of the quotients: it only has to bound from above.
+  slopeBound_ = (slopeX + slopeY) * (1.0 + 1e-9);
 }
 
 void HeightfieldTracer::buildSuperblocks() {
@@ -306,8 +328,8 @@ bool HeightfieldTracer::mayHit(const glm::dvec3& origin, const glm::dvec3& direc
 }
 
 double HeightfieldTracer::surfaceHeight(double x, double y) const {
-  const int ix = cellIndex(xLines_.data(), heightfield_.cols() - 1, x);
-  const int iy = cellIndex(yLines_.data(), heightfield_.rows() - 1, y);
+  const int ix = cellIndex(xLines_.data(), heightfield_.cols() - 1, x, xInvSpacing_);
+  const int iy = cellIndex(yLines_.data(), heightfield_.rows() - 1, y, yInvSpacing_);
   const size_t i = size_t(ix), j = size_t(iy);
   const double u = std::clamp((x - xLines_[i]) / (xLines_[i + 1] - xLines_[i]), 0.0, 1.0);
   const double v = std::clamp((y - yLines_[j]) / (yLines_[j + 1] - yLines_[j]), 0.0, 1.0);
@@ -330,6 +352,26 @@ bool HeightfieldTracer::risesOutThroughTop(const glm::dvec3& o, const glm::dvec3
   return x > x0 && x < x1 && y > y0 && y < y1;
 }
 
+int HeightfieldTracer::sideOf(const glm::dvec3& p) const {
+  // Above the highest or below the lowest vertex needs no look-up: most sky rays leave the
+  // box through its top, and a look-up far from the camera is a cache miss.
+  const double margin = 1e-6 * (1.0 + std::abs(p.z));
+  if (p.z > double(maxHeight_) + margin) return 1;
+  if (p.z < double(minHeight_) - margin) return -1;
+  const double above = p.z - surfaceHeight(p.x, p.y);
+  // Within rounding of the surface counts as both sides.
+  return std::abs(above) <= 1e-9 * (1.0 + std::abs(p.z)) ? 0 : above > 0 ? 1 : -1;
+}
+
+bool HeightfieldTracer::sidesDiffer(const glm::dvec3& origin, const glm::dvec3& direction,
+                                    Interval span, int startSide) const {
+  if (!(span.begin <= span.end)) return false;
+  if (!std::isfinite(span.end)) return true;  // no exit to test: let the traversal decide
+  const int first = startSide != 2 ? startSide : sideOf(origin + span.begin * direction);
+  const int last = sideOf(origin + span.end * direction);
+  return first == 0 || last == 0 || first != last;
+}
+
 bool HeightfieldTracer::mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction,
                                       double tNear, double tFar) const {
   // The common sky ray, cheaply: from inside the box up through its top, above everything
@@ -338,22 +380,32 @@ bool HeightfieldTracer::mayChangeSide(const glm::dvec3& origin, const glm::dvec3
     const double above = origin.z - surfaceHeight(origin.x, origin.y);
     return !(above > 1e-9 * (1.0 + std::abs(origin.z)));
   }
-  const Interval span = clipToBounds(origin, direction, tNear, tFar);
+  return sidesDiffer(origin, direction, clipToBounds(origin, direction, tNear, tFar), 2);
+}
+
+HeightfieldTracer::Fan HeightfieldTracer::fanFrom(const glm::dvec3& origin) const {
+  return {origin, origin.z - surfaceHeight(origin.x, origin.y)};
+}
+
+int HeightfieldTracer::sideNearFan(const Fan& fan, const glm::dvec3& d, double t) const {
+  // Between the origin and p = origin + t d the surface rises or falls by at most
+  // slopeBound_ |t d_xy|, and p by |t d_z|: if the origin clears the surface by more than that
+  // plus twice sideOf's rounding band, sideOf(p) would return the origin's side.
+  const double drift = std::abs(t) * (std::abs(d.z) + slopeBound_ * std::hypot(d.x, d.y));
+  const double pz = fan.origin.z + t * d.z;
+  const double band = 2e-9 * (1.0 + std::abs(pz)) + 1e-12 * (1.0 + std::abs(fan.origin.z));
+  if (fan.above - drift > band) return 1;
+  if (fan.above + drift < -band) return -1;
+  return 2;
+}
+
+bool HeightfieldTracer::mayChangeSide(const Fan& fan, const glm::dvec3& direction, double tNear,
+                                      double tFar) const {
+  if (risesOutThroughTop(fan.origin, direction, tNear, tFar))
+    return mayChangeSide(fan.origin, direction, tNear, tFar);
+  const Interval span = clipToBounds(fan.origin, direction, tNear, tFar);
   if (!(span.begin <= span.end)) return false;
-  if (!std::isfinite(span.end)) return true;  // no exit to test: let the traversal decide
-  auto side = [&](double t) {
-    const glm::dvec3 p = origin + t * direction;
-    // Above the highest or below the lowest vertex needs no look-up: most sky rays leave the
-    // box through its top, and a look-up far from the camera is a cache miss.
-    const double margin = 1e-6 * (1.0 + std::abs(p.z));
-    if (p.z > double(maxHeight_) + margin) return 1;
-    if (p.z < double(minHeight_) - margin) return -1;
-    const double above = p.z - surfaceHeight(p.x, p.y);
-    // Within rounding of the surface counts as both sides.
-    return std::abs(above) <= 1e-9 * (1.0 + std::abs(p.z)) ? 0 : above > 0 ? 1 : -1;
-  };
-  const int first = side(span.begin), last = side(span.end);
-  return first == 0 || last == 0 || first != last;
+  return sidesDiffer(fan.origin, direction, span, sideNearFan(fan, direction, span.begin));
 }
 
 TerrainHit HeightfieldTracer::intersect(const glm::dvec3& origin, const glm::dvec3& direction,

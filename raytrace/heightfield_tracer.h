@@ -44,6 +44,20 @@ class HeightfieldTracer {
   bool mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
                      double tFar) const;
 
+  /// A fan of segments from one origin (the occlusion test's target camera): the origin's
+  /// height above the surface, looked up once for all of them.
+  struct Fan {
+    glm::dvec3 origin{0.0};
+    double above = 0;  ///< origin.z - surfaceHeight(origin.x, origin.y)
+  };
+  Fan fanFrom(const glm::dvec3& origin) const;
+
+  /// mayChangeSide(fan.origin, direction, tNear, tFar), decision for decision, without the
+  /// start's height look-up where the surface's slope bound already fixes the start's side
+  /// (a start within tNear of an origin well above or below the surface).
+  bool mayChangeSide(const Fan& fan, const glm::dvec3& direction, double tNear,
+                     double tFar) const;
+
   /// Height of the traced surface at (x, y) on the float vertex grid; clamps to the border.
   double surfaceHeight(double x, double y) const;
 
@@ -56,6 +70,13 @@ class HeightfieldTracer {
                           double tFar) const;
   Interval clipToBounds(const glm::dvec3& origin, const glm::dvec3& direction, double tNear,
                         double tFar) const;
+  /// +1 above the surface, -1 below, 0 within rounding of it (mayChangeSide's side test).
+  int sideOf(const glm::dvec3& p) const;
+  /// The side of origin + t * direction if `fan` proves it, else 2 (unknown).
+  int sideNearFan(const Fan& fan, const glm::dvec3& direction, double t) const;
+  /// mayChangeSide on the clipped span with the start's side given (or 2: look it up).
+  bool sidesDiffer(const glm::dvec3& origin, const glm::dvec3& direction, Interval span,
+                   int startSide) const;
 
   void buildSuperblocks();
 
@@ -68,6 +89,10 @@ class HeightfieldTracer {
   std::vector<float> superMin_, superMax_;         ///< height range of each superblock
   int supersX_ = 0, supersY_ = 0;
   float minHeight_ = 0, maxHeight_ = 0;
+  double xInvSpacing_ = 1, yInvSpacing_ = 1;  ///< first-guess factors of the cell look-up
+  /// Bounds |h(a) - h(b)| / |a - b| over the surface: the largest x-edge slope plus the
+  /// largest y-edge slope (a triangle's gradient is one of each).
+  double slopeBound_ = 0;
 
   friend struct HeightfieldRay;
 };

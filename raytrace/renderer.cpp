@@ -347,43 +347,40 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
 
 namespace {
 
-/// One rtcOccluded16 packet (every ray field set, Embree minimal.cpp style) and its exact
-/// terrain fallback; returns the occluded lanes as bits and the fallback's among them.
+/// One segment packet (every ray field set, Embree minimal.cpp style) and its exact terrain
+/// fallback; returns the occluded lanes as bits and the fallback's among them. It is traced by
+/// rtcIntersect16 under a coherent context, not rtcOccluded16: any hit in [tNear, tFar] occludes
+/// either way, the coherent packet traversal is 1.3x faster at 1080p, and rtcOccluded16 never
+/// returned under the coherent flag on the default scene (Embree 3.13.5; docs/raytrace-notes.md).
+/// `fan` is the float origin's fan (HeightfieldTracer::fanFrom), when there is a tracer.
 ExactFallbackCounts occludedPacket(const Scene& scene, const glm::vec3& o, const glm::vec3* dirs,
                                    const uint8_t* laneValid, float tNear, float tFar,
+                                   const HeightfieldTracer::Fan& fan,
                                    RTCIntersectContext& context, uint32_t& occludedLanes,
                                    uint32_t& fallbackLanes) {
-  alignas(64) RTCRay16 ray;
+  alignas(64) RTCRayHit16 rh;
   alignas(64) int valid[kPacketSize];
   for (int k = 0; k < kPacketSize; ++k) {
     valid[k] = laneValid[k] ? -1 : 0;
-    ray.org_x[k] = o.x;
-    ray.org_y[k] = o.y;
-    ray.org_z[k] = o.z;
-    ray.tnear[k] = tNear;
-    ray.dir_x[k] = laneValid[k] ? dirs[k].x : 0.0f;
-    ray.dir_y[k] = laneValid[k] ? dirs[k].y : 0.0f;
-    ray.dir_z[k] = laneValid[k] ? dirs[k].z : 1.0f;
-    ray.time[k] = 0.0f;
-    ray.tfar[k] = tFar;
-    ray.mask[k] = 0xFFFFFFFFu;
-    ray.id[k] = unsigned(k);
-    ray.flags[k] = 0;
+    setLane(rh, k, o, laneValid[k] ? dirs[k] : glm::vec3(0.0f, 0.0f, 1.0f), tNear, tFar);
   }
-  rtcOccluded16(valid, scene.handle(), &context, &ray);
+  rtcIntersect16(valid, scene.handle(), &context, &rh);
   occludedLanes = fallbackLanes = 0;
   ExactFallbackCounts counts;
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
   for (int k = 0; k < kPacketSize; ++k) {
     if (!valid[k]) continue;
-    // rtcOccluded16 sets tfar to -inf for a blocked ray.
-    if (ray.tfar[k] < 0.0f) {
+    if (!embreeMissed(rh, k)) {
       occludedLanes |= 1u << k;
       continue;
     }
     if (!tracer) continue;
     const glm::dvec3 od(o), d(dirs[k]);
-    if (!tracer->mayChangeSide(od, d, tNear, tFar)) continue;
+    // A hit at a non-finite distance is re-traced whenever the segment may hit at all, a plain
+    // miss when the segment changes side of the surface (retraceTerrainMisses' rule).
+    const bool plainMiss = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
+    if (plainMiss ? !tracer->mayChangeSide(fan, d, tNear, tFar) : !tracer->mayHit(od, d, tNear, tFar))
+      continue;
     ++counts.traced;
     if (!tracer->intersect(od, d, tNear, tFar).hit()) continue;
     ++counts.hits;
@@ -409,17 +406,20 @@ ExactFallbackCounts occludedSegments(const Scene& scene, const glm::dvec3& origi
   }
   const glm::vec3 o(origin);
   const size_t packets = directions.size() / kPacketSize;
+  const HeightfieldTracer* tracer = scene.exactTerrainFallback();
+  const HeightfieldTracer::Fan fan = tracer ? tracer->fanFrom(glm::dvec3(o)) : HeightfieldTracer::Fan{};
   AtomicFallbackCounts fallback;
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, packets, 16), [&](const tbb::blocked_range<size_t>& r) {
         FlushDenormalsScope ftz;
         RTCIntersectContext context;
-        rtcInitIntersectContext(&context);  // incoherent: the coherent flag hangs (see header)
+        rtcInitIntersectContext(&context);
+        context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;  // neighbouring pixels' segments
         for (size_t p = r.begin(); p != r.end(); ++p) {
           const size_t first = p * kPacketSize;
           uint32_t occludedLanes = 0, fallbackLanes = 0;
           fallback.add(occludedPacket(scene, o, &directions[first], &valid[first], tNear, tFar,
-                                      context, occludedLanes, fallbackLanes));
+                                      fan, context, occludedLanes, fallbackLanes));
           for (int k = 0; k < kPacketSize; ++k) {
             occluded[first + size_t(k)] = uint8_t((occludedLanes >> k) & 1u);
             if (!fromFallback.empty())

@@ -44,8 +44,9 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
 
 /// Any-hit segment test, for visibility: lane i of packet p (directions[16 p + i], lanes in a
 /// 4x4 pixel tile in row-major order give coherent packets) is occluded when anything lies on
-/// origin + t * direction for t in [tNear, tFar]. rtcOccluded16 with an incoherent context:
-/// the coherent one never returned on the default scene (Embree 3.13.5, docs/raytrace-notes.md).
+/// origin + t * direction for t in [tNear, tFar]. Traced as rtcIntersect16 packets under a
+/// coherent context (rtcOccluded16 never returned under the coherent flag on the default
+/// scene, Embree 3.13.5, and is slower without it: docs/raytrace-notes.md).
 /// Lanes Embree reports free whose segment changes side of the terrain are re-traced by the
 /// exact traversal (renderer.h's watertight rule, on [tNear, tFar]). `valid[i] == 0` skips a
 /// lane (its output is 0). directions.size() must be a multiple of 16 and equal valid's,

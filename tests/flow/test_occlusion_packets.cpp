@@ -1,16 +1,22 @@
-// Occlusion by rtcOccluded16 over 4x4 tiles (markOcclusions) against the closest-hit segment
-// trace it replaced (traceSegments: occluded when the first hit lies at t < 1 - relTol), on the
-// default scene along the paper's camera paths at 320x240. The masks must be identical, pixel
-// for pixel. Registered with a short ctest TIMEOUT (tests/flow/CMakeLists.txt): Embree 3.13.5's
-// rtcOccluded16 never returned on this scene with a coherent context, so a regression to it
-// fails as a timeout instead of hanging the suite.
+// Occlusion by coherent segment packets over 4x4 tiles (markOcclusions) against the closest-hit
+// segment trace it replaced (traceSegments: occluded when the first hit lies at t < 1 - relTol),
+// on the default scene along the paper's camera paths at 320x240. The masks must be identical,
+// pixel for pixel. Registered with a short ctest TIMEOUT (tests/flow/CMakeLists.txt): Embree
+// 3.13.5's rtcOccluded16 never returned on this scene with a coherent context, so a regression
+// to it fails as a timeout instead of hanging the suite. Also: the fan side test of the exact
+// fallback decides like the plain one, and the buffers markOcclusions keeps between calls
+// change no mask.
 #include <gtest/gtest.h>
 
+#include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/heightfield_tracer.h>
 #include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/raytrace/scene.h>
 
@@ -71,6 +77,89 @@ TEST_P(OcclusionPackets, MasksEqualTheClosestHitTraceAlongAPaperPath) {
 
 INSTANTIATE_TEST_SUITE_P(PaperPaths, OcclusionPackets,
                          ::testing::Values("tx", "tz", "ry", "full"));
+
+// A rough 9 x 7 heightfield on a 2 m grid, heights in [0, 20) m: slopes up to 10.
+Heightfield roughField() {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> height(0.0f, 20.0f);
+  std::vector<float> heights(9 * 7);
+  for (float& h : heights) h = height(rng);
+  return Heightfield(9, 7, 2.0, std::move(heights));
+}
+
+TEST(FanSideTest, DecidesLikeThePlainSideTestForEveryOriginAndSegment) {
+  const Heightfield field = roughField();
+  const HeightfieldTracer tracer(field);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  // Origins well above, just above, on a vertex, on a grid line, just below, below, outside the
+  // extent and above everything.
+  const double h11 = field.at(1, 1), hLine = tracer.surfaceHeight(6.0, 5.3);
+  const std::vector<glm::dvec3> origins = {
+      {5.1, 4.2, 60.0},         {5.1, 4.2, tracer.surfaceHeight(5.1, 4.2) + 1e-7},
+      {2.0, 2.0, h11},          {6.0, 5.3, hLine + 1e-3},
+      {7.7, 3.3, tracer.surfaceHeight(7.7, 3.3) - 1e-6}, {3.0, 9.0, -5.0},
+      {-4.0, 30.0, 10.0},       {8.0, 6.0, 25.0}};
+  int decided = 0, changed = 0;
+  for (const glm::dvec3& o : origins) {
+    const HeightfieldTracer::Fan fan = tracer.fanFrom(o);
+    for (int n = 0; n < 4000; ++n) {
+      // Segments to points spread over and around the field, some along the grid axes.
+      glm::dvec3 to(8.0 + 10.0 * unit(rng), 6.0 + 8.0 * unit(rng), 10.0 + 15.0 * unit(rng));
+      if (n % 7 == 0) to.x = o.x;
+      if (n % 11 == 0) to.y = o.y;
+      const glm::dvec3 d = to - o;
+      for (double tNear : {0.0, 1e-6, 0.3}) {
+        for (double tFar : {1.0 - 1e-3, 1.0, double(INFINITY)}) {
+          const bool plain = tracer.mayChangeSide(o, d, tNear, tFar);
+          ASSERT_EQ(tracer.mayChangeSide(fan, d, tNear, tFar), plain)
+              << "origin (" << o.x << ", " << o.y << ", " << o.z << ") to (" << to.x << ", "
+              << to.y << ", " << to.z << ") over (" << tNear << ", " << tFar << "]";
+          ++decided;
+          changed += plain;
+        }
+      }
+    }
+  }
+  // Both answers occur, so the comparison covered segments that cross and that do not.
+  EXPECT_GT(changed, decided / 20);
+  EXPECT_LT(changed, decided - decided / 20);
+}
+
+TEST(OcclusionBuffers, CallsOfOtherSizesAndOnOtherThreadsChangeNoMask) {
+  static const Scene scene = Scene::load(std::string(WARPCHECK_SOURCE_DIR) + "/scenes/hills.json");
+  const CameraPath path =
+      loadCameraPath(std::string(WARPCHECK_SOURCE_DIR) + "/scenes/paths/full.json",
+                     [](double x, double y) { return scene.terrainHeight(x, y); });
+  auto resized = [](Camera c, int w, int h) {
+    c.intrinsics = Intrinsics::fromHfov(w, h, 60.0);
+    return c;
+  };
+  auto mask = [&](const Camera& b, const Camera& t) {
+    const Frame frame = render(scene, b, {.depthOnly = true});
+    FlowField flow;
+    groundTruthFlow(b.intrinsics, frame.depth,
+                    targetFromBase(b.worldFromCamera, t.worldFromCamera), flow);
+    markOcclusions(scene, b, t, frame.depth, flow);
+    return flow.mask;
+  };
+  const Camera b = resized(path.cameraAt(0), 161, 97), t = resized(path.cameraAt(20), 161, 97);
+  const std::vector<uint8_t> first = mask(b, t);
+  size_t occluded = 0;
+  for (uint8_t m : first) occluded += m == uint8_t(PixelClass::Occluded);
+  ASSERT_GT(occluded, 0u);
+  // A larger and a smaller call in between leave the buffers at other sizes.
+  mask(resized(path.cameraAt(3), 250, 141), resized(path.cameraAt(9), 250, 141));
+  mask(resized(path.cameraAt(5), 17, 11), resized(path.cameraAt(6), 17, 11));
+  EXPECT_EQ(mask(b, t), first);
+  std::vector<uint8_t> fromThreads[2];
+  std::thread a([&] { fromThreads[0] = mask(b, t); });
+  std::thread c([&] { fromThreads[1] = mask(b, t); });
+  a.join();
+  c.join();
+  EXPECT_EQ(fromThreads[0], first);
+  EXPECT_EQ(fromThreads[1], first);
+}
 
 }  // namespace
 }  // namespace warpcheck
