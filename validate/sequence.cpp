@@ -224,15 +224,16 @@ class SequenceRunner {
     // the 2x2 footprint, when points approach the camera (Tz < 0).
     SplatOptions so;
     so.footprint2x2 = rec.p.tz() < 0;
-    splat_ = splat(truth_.width, truth_.height, base_.image.rgb, lf_, base_.image.depth, so);
+    // Into the buffers of the previous frame: no allocation, no page faults per frame.
+    splatInto(splat_, truth_.width, truth_.height, base_.image.rgb, lf_, base_.image.depth, so);
     const SplatResult& s = splat_;
     const Frame& truth = truth_;
-    std::vector<uint8_t> visibleSource(s.source.size(), 0);
+    visibleSource_.resize(s.source.size());
     for (size_t n = 0; n < s.source.size(); ++n) {
-      visibleSource[n] =
+      visibleSource_[n] =
           s.source[n] != kNoSource && gt_.mask[s.source[n]] == uint8_t(PixelClass::Visible);
     }
-    rec.psnrDb = psnrCovered(s.rgb, truth.rgb, 3, s.covered, visibleSource);
+    rec.psnrDb = psnrCovered(s.rgb, truth.rgb, 3, s.covered, visibleSource_);
     rec.holeFraction = holeFraction(s.covered, {});
   }
 
@@ -364,6 +365,7 @@ class SequenceRunner {
   FlowField gt_, di_, lf_, diIncremental_, lfIncremental_;
   Frame truth_;        ///< frame k ray traced, for the image metrics
   SplatResult splat_;  ///< the base splatted by the linearized flow
+  std::vector<uint8_t> visibleSource_;  ///< 1 where splat_'s source is Visible in gt_
   // Reused by timeInterval().
   FlowField timingOut_;
   LinearizedFlow timingLf_;

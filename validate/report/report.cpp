@@ -1,4 +1,5 @@
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/input_error.h>
 #include <warpcheck/raytrace/staged_directory.h>
@@ -164,10 +165,12 @@ void writeReport(const std::string& resultsDirIn, const std::string& shownDirIn)
     o.plotSvg = svg::renderLinePlot(plot);
     o.plotFile = "plots/" + o.id + "_error.svg";
     writeFileAtomically(reportDir + "/" + o.plotFile, svg::svgDocument(o.plotSvg));
-    writeWorstFrameImages(resultsDir, reportDir, o);
-    anyFlowImages |= !o.gtFlowPng.empty();
     outs.push_back(std::move(o));
   }
+  // Each sequence's images (EXR read, PNG compression) on its own core: separate files.
+  tbb::parallel_for(size_t(0), outs.size(),
+                    [&](size_t k) { writeWorstFrameImages(resultsDir, reportDir, outs[k]); });
+  for (const SequenceOutput& o : outs) anyFlowImages |= !o.gtFlowPng.empty();
   if (anyFlowImages) report::writeColourWheel(reportDir + "/images/colour_wheel.png", kWheelSize);
 
   const DofCharts charts{svg::renderBarChart(errorChart(results)),

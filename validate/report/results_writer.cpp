@@ -1,4 +1,5 @@
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 #include <warpcheck/raytrace/atomic_file.h>
 #include <warpcheck/raytrace/exr_io.h>
 #include <warpcheck/raytrace/frame.h>
@@ -295,7 +296,12 @@ void writeResults(const std::string& dir, const ExperimentConfig& config,
   writeFileAtomically(dir + "/frames.csv", framesCsv(results));
   if (table3 == Table3File::kWrite)
     writeFileAtomically(dir + "/table3.csv", report::table3Csv(report::table3Rows(results)));
-  for (const SequenceResult& s : results) writeWorstFrame(dir, s);
+  // One file per sequence, each compressed on its own core (ZIP is most of the write time);
+  // their common parent first, so that no two threads race to create it.
+  if (std::any_of(results.begin(), results.end(),
+                  [](const SequenceResult& s) { return s.worst.frame >= 0; }))
+    std::filesystem::create_directories(dir + "/sequences");
+  tbb::parallel_for(size_t(0), results.size(), [&](size_t k) { writeWorstFrame(dir, results[k]); });
 }
 
 }  // namespace warpcheck
