@@ -12,7 +12,7 @@ case "$mode" in run|test|build) ;; *) echo "usage: $0 [run|test|build]" >&2; exi
 packages=(build-essential cmake git pkg-config
   libembree-dev libopenexr-dev libimath-dev libopenimageio-dev openimageio-tools libglm-dev
   libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev libgtest-dev libgmock-dev
-  libbenchmark-dev python3 python3-numpy
+  libbenchmark-dev ccache python3 python3-numpy
   python3-dev pybind11-dev python3-pybind11 python3-pytest)
 # The report tests load the HTML report in a real headless browser.
 [ "$mode" = test ] && packages+=(chromium)
@@ -32,6 +32,9 @@ if ((${#missing[@]})); then
 fi
 
 jobs=$(nproc)
+# ccache (CMakeLists.txt uses it when installed) with paths relative to the checkout, so that a
+# second clone of the same sources reuses the first one's objects.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=true
 cmake --preset release >/dev/null
 cmake --build --preset release -j "$jobs"
 
