@@ -11,6 +11,14 @@ warpcheck_library(validate HEADER_DIR validate
     covisibility.cpp phase_profile.cpp subprocess_warp.cpp plugin_warp.cpp
   PUBLIC warpcheck::flow
   PRIVATE OpenImageIO::OpenImageIO ${CMAKE_DL_LIBS})
+# The metrics pass (metrics.cpp): sqrt vectorises only without errno (no value changes), and the
+# AAE's acos is glibc's vector libmvec where there is one (docs/metrics-notes.md).
+set_source_files_properties(metrics.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+find_library(WARPCHECK_LIBMVEC mvec)
+if(WARPCHECK_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_link_libraries(warpcheck_validate PRIVATE mvec)
+  set_source_files_properties(metrics.cpp PROPERTIES COMPILE_DEFINITIONS WARPCHECK_HAVE_LIBMVEC)
+endif()
 target_compile_definitions(warpcheck_validate PRIVATE
   WARPCHECK_SOURCE_SCENES_DIR="${PROJECT_SOURCE_DIR}/scenes"
   WARPCHECK_INSTALLED_SCENES_DIR="${CMAKE_INSTALL_FULL_DATADIR}/warpcheck/scenes")

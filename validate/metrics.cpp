@@ -2,14 +2,28 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cfloat>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
+#include <warpcheck/flow/vector_rows.h>  // the per-ISA row loops (internal to the source tree)
 #include <warpcheck/raytrace/input_error.h>
+
+#if defined(WARPCHECK_HAVE_LIBMVEC) && defined(WARPCHECK_VECTOR_ISA_DISPATCH)
+#define WARPCHECK_VECTOR_ACOS 1
+// glibc's libmvec, x86-64 vector function ABI: acos of 2 doubles (SSE) and of 4 (AVX2).
+extern "C" __m128d _ZGVbN2v_acos(__m128d);
+extern "C" __m256d _ZGVdN4v_acos(__m256d);
+#endif
 
 namespace warpcheck {
 namespace {
@@ -52,6 +66,26 @@ void validateInputs(const FlowField& truth, const FlowField& estimate,
   requireSize(mask.size(), n, "mask (PixelClass per pixel, docs/design.md §5)");
 }
 
+void validateBatch(std::span<const FlowComparison> comparisons, std::span<const float> baseDepth,
+                   std::span<const uint8_t> mask, std::span<const FrameMetrics> out) {
+  if (out.size() != comparisons.size())
+    throw InputError("", "out",
+                     "holds " + sizeText(out.size()) + " results for " +
+                         sizeText(comparisons.size()) + " comparisons");
+  for (size_t c = 0; c < comparisons.size(); ++c) {
+    const FlowComparison& cmp = comparisons[c];
+    if (cmp.reference == nullptr || cmp.estimate == nullptr)
+      throw InputError("", "comparison " + sizeText(c), "has no reference or no estimate");
+    validateInputs(*cmp.reference, *cmp.estimate, baseDepth, mask);
+    const FlowField& first = *comparisons[0].reference;
+    if (cmp.reference->width != first.width || cmp.reference->height != first.height)
+      throw InputError("", "comparison " + sizeText(c) + " reference",
+                       "size " + std::to_string(cmp.reference->width) + "x" +
+                           std::to_string(cmp.reference->height) + " differs from the first's " +
+                           std::to_string(first.width) + "x" + std::to_string(first.height));
+  }
+}
+
 [[noreturn]] void throwBadMask(int width, std::span<const uint8_t> mask, long long idx) {
   throw InputError("", "mask at pixel (" + std::to_string(idx % width) + ", " +
                            std::to_string(idx / width) + ")",
@@ -69,40 +103,30 @@ void countClass(MaskCounts& counts, PixelClass cls) {
   }
 }
 
-/// AAE term (Barron et al. 1994; Baker et al. 2011 §4.1): the angle between the space-time
-/// vectors (u, v, 1) and (u_gt, v_gt, 1), acos argument clamped against rounding.
-double angleDeg(double ue, double ve, double ut, double vt) {
-  const double dot = ue * ut + ve * vt + 1.0;
-  const double norms = std::sqrt((ue * ue + ve * ve + 1.0) * (ut * ut + vt * vt + 1.0));
-  return std::acos(std::clamp(dot / norms, -1.0, 1.0)) * kRadToDeg;
-}
+// ---- the pass over the pixels -----------------------------------------------------------------
+//
+// Per row: the pixels are classified once (setCode), then for each comparison three loops run
+// over the row: rowErrors (EPE and the AAE's cosine on every lane, vectorised by the compiler:
+// no branch, every value computed and selected), the vector acos (libmvec), and sumRow, the
+// serial sums in pixel order. Every double sum therefore has the operands and the order of the
+// one-pixel-at-a-time loop it replaces (docs/design.md §8): a pixel outside a set adds +0.0,
+// which leaves a sum of non-negative terms (never −0) unchanged bit for bit.
 
-void addError(detail::SetPartial& p, double epe, bool flOutlier, double angle, long long index) {
-  ++p.count;
-  p.sum += epe;
-  p.sumSq += epe * epe;
-  p.sumAngle += angle;
-  p.over05 += epe > 0.5;
-  p.over1 += epe > 1.0;
-  p.over3 += epe > 3.0;
-  p.fl += flOutlier;
-  // Strict '>' keeps the first pixel in row-major order on ties.
-  if (p.maxIndex < 0 || epe > p.max) {
-    p.max = epe;
-    p.maxIndex = index;
-  }
-}
+/// A pixel's sets (docs/design.md §4): outside both, `all` only, or `all` and `noc`.
+enum SetCode : uint8_t { kOutside = 0, kAllOnly = 1, kAllAndNoc = 2 };
 
-/// One row: classify each pixel (docs/design.md §4 sets), compute EPE and angle, write the EPE of
-/// counted pixels into `epe` (NaN otherwise), accumulate this row's partial sums.
-detail::RowPartial processRow(int j, const FlowField& truth, const FlowField& estimate,
-                              std::span<const float> baseDepth, std::span<const uint8_t> mask,
-                              std::span<double> epe) {
-  detail::RowPartial row;
-  const size_t begin = size_t(j) * size_t(truth.width);
-  for (size_t idx = begin; idx < begin + size_t(truth.width); ++idx) {
-    epe[idx] = kNaN;
+/// Doubles per libmvec call (the AVX2 variant's width); row buffers are padded to a multiple.
+constexpr size_t kAcosLanes = 4;
+
+[[gnu::always_inline]] inline detail::RowClasses classifyRow(size_t begin, size_t width,
+                                                             std::span<const uint8_t> mask,
+                                                             std::span<const float> baseDepth,
+                                                             uint8_t* setCode) {
+  detail::RowClasses row;
+  for (size_t i = 0; i < width; ++i) {
+    const size_t idx = begin + i;
     const uint8_t raw = mask[idx];
+    setCode[i] = kOutside;
     if (raw > uint8_t(PixelClass::Sky)) {
       if (row.badMaskIndex < 0) row.badMaskIndex = (long long)idx;
       continue;
@@ -112,30 +136,215 @@ detail::RowPartial processRow(int j, const FlowField& truth, const FlowField& es
     // `all`: finite base depth, in front of camera k; sky is excluded (no depth, docs/design.md §4).
     const bool inAll = std::isfinite(baseDepth[idx]) && cls != PixelClass::Behind &&
                        cls != PixelClass::Sky;
-    if (!inAll) continue;
-    const bool inNoc = cls == PixelClass::Visible;  // in frame and not occluded
-    const double ut = truth.u[idx], vt = truth.v[idx];
-    const double ue = estimate.u[idx], ve = estimate.v[idx];
-    if (!std::isfinite(ut) || !std::isfinite(vt)) {
-      ++row.all.truthMissing;
-      row.noc.truthMissing += inNoc;
-      continue;
-    }
-    if (!std::isfinite(ue) || !std::isfinite(ve)) {
-      ++row.all.missing;
-      row.noc.missing += inNoc;
-      continue;
-    }
-    const double du = ue - ut, dv = ve - vt;
-    const double e = std::sqrt(du * du + dv * dv);
-    // |truth| is needed only past the absolute threshold (short-circuit saves a sqrt).
-    const bool fl = e > kFlAbsolutePx && e > kFlRelative * std::sqrt(ut * ut + vt * vt);
-    const double angle = angleDeg(ue, ve, ut, vt);
-    epe[idx] = e;
-    addError(row.all, e, fl, angle, (long long)idx);
-    if (inNoc) addError(row.noc, e, fl, angle, (long long)idx);
+    if (inAll) setCode[i] = cls == PixelClass::Visible ? kAllAndNoc : kAllOnly;
   }
   return row;
+}
+
+/// One comparison's inputs at the start of a row.
+struct RowFlows {
+  const float *ut, *vt, *ue, *ve;
+};
+
+[[gnu::always_inline]] inline bool isFinite(double x) { return std::fabs(x) <= DBL_MAX; }
+
+/// EPE (NaN where the pixel is not counted) and the AAE's cosine (1 there, so its angle is +0)
+/// for each pixel of the row, and the integer counters of both sets, which do not depend on
+/// the order of addition. Inside a set a non-finite truth counts as truth_missing, else a
+/// non-finite estimate as missing (docs/metrics-notes.md).
+[[gnu::always_inline]] inline void rowErrors(const RowFlows& f, const uint8_t* setCode,
+                                             size_t width, double* epe, double* cosine,
+                                             detail::ComparisonPartial& p) {
+  size_t count = 0, truthMissing = 0, missing = 0, over05 = 0, over1 = 0, over3 = 0;
+  size_t nocCount = 0, nocTruthMissing = 0, nocMissing = 0, nocOver05 = 0, nocOver1 = 0,
+         nocOver3 = 0;
+  uint64_t lowestPositiveBelow = ~uint64_t(0);  // min over counted EPEs of (bits − 1)
+  for (size_t i = 0; i < width; ++i) {
+    const double ut = f.ut[i], vt = f.vt[i], ue = f.ue[i], ve = f.ve[i];
+    const bool inAll = setCode[i] != kOutside, inNoc = setCode[i] == kAllAndNoc;
+    const bool truthOk = isFinite(ut) & isFinite(vt), estimateOk = isFinite(ue) & isFinite(ve);
+    const bool counted = inAll & truthOk & estimateOk;
+    const bool noTruth = inAll & !truthOk, noEstimate = inAll & truthOk & !estimateOk;
+    const double du = ue - ut, dv = ve - vt;
+    const double e = std::sqrt(du * du + dv * dv);
+    // AAE (Barron et al. 1994; Baker et al. 2011 §4.1): the angle between the space-time
+    // vectors (u, v, 1) and (u_gt, v_gt, 1), acos argument clamped against rounding.
+    const double dot = ue * ut + ve * vt + 1.0;
+    const double norms = std::sqrt((ue * ue + ve * ve + 1.0) * (ut * ut + vt * vt + 1.0));
+    const double cosAngle = std::clamp(dot / norms, -1.0, 1.0);
+    epe[i] = counted ? e : kNaN;
+    cosine[i] = counted ? cosAngle : 1.0;
+    const bool o05 = counted & (e > 0.5), o1 = counted & (e > 1.0), o3 = counted & (e > 3.0);
+    count += counted;
+    truthMissing += noTruth;
+    missing += noEstimate;
+    over05 += o05;
+    over1 += o1;
+    over3 += o3;
+    nocCount += counted & inNoc;
+    nocTruthMissing += noTruth & inNoc;
+    nocMissing += noEstimate & inNoc;
+    nocOver05 += o05 & inNoc;
+    nocOver1 += o1 & inNoc;
+    nocOver3 += o3 & inNoc;
+    // The percentiles' binning range: bit patterns of non-negative doubles order as the
+    // values, and bits − 1 wraps a zero to the top (written so that the compiler vectorises it).
+    const uint64_t belowBits =
+        (std::bit_cast<uint64_t>(e) - 1) | (uint64_t(0) - uint64_t(!counted));
+    lowestPositiveBelow = std::min(lowestPositiveBelow, belowBits);
+  }
+  p.all.lowestPositiveBits = lowestPositiveBelow == ~uint64_t(0) ? lowestPositiveBelow
+                                                                 : lowestPositiveBelow + 1;
+  p.all.count = count;
+  p.all.truthMissing = truthMissing;
+  p.all.missing = missing;
+  p.all.over05 = over05;
+  p.all.over1 = over1;
+  p.all.over3 = over3;
+  p.noc.count = nocCount;
+  p.noc.truthMissing = nocTruthMissing;
+  p.noc.missing = nocMissing;
+  p.noc.over05 = nocOver05;
+  p.noc.over1 = nocOver1;
+  p.noc.over3 = nocOver3;
+}
+
+/// x[i] ← acos(x[i]) · 180/π for i < n (n a multiple of kAcosLanes).
+using AcosDegreesFunction = void (*)(double* x, size_t n);
+
+#if defined(WARPCHECK_VECTOR_ACOS)
+void acosDegreesSse(double* x, size_t n) {
+  const __m128d toDeg = _mm_set1_pd(kRadToDeg);
+  for (size_t i = 0; i < n; i += 2)
+    _mm_storeu_pd(x + i, _mm_mul_pd(_ZGVbN2v_acos(_mm_loadu_pd(x + i)), toDeg));
+}
+
+WARPCHECK_TARGET_AVX2 void acosDegreesAvx2(double* x, size_t n) {
+  const __m256d toDeg = _mm256_set1_pd(kRadToDeg);
+  for (size_t i = 0; i < n; i += 4)
+    _mm256_storeu_pd(x + i, _mm256_mul_pd(_ZGVdN4v_acos(_mm256_loadu_pd(x + i)), toDeg));
+}
+#else
+void acosDegreesScalar(double* x, size_t n) {
+  for (size_t i = 0; i < n; ++i) x[i] = std::acos(x[i]) * kRadToDeg;
+}
+#endif
+
+/// libmvec's acos for the ISA. The AVX-512 kernels use the AVX2 variant too, so the AAE is the
+/// same on every CPU with AVX2 (docs/metrics-notes.md "Angular error" gives the measured cost
+/// and accuracy of each).
+AcosDegreesFunction acosDegreesFunction(VectorIsa isa) {
+#if defined(WARPCHECK_VECTOR_ACOS)
+  return isa == VectorIsa::Sse2 ? acosDegreesSse : acosDegreesAvx2;
+#else
+  (void)isa;
+  return acosDegreesScalar;
+#endif
+}
+
+/// The serial part of a row, in pixel order: the double sums, the maximum (strict '>' keeps
+/// the first pixel on ties), the Fl test and the counted EPEs stored for the percentiles —
+/// `noc` values from the row's first slot upwards, the other `all` values from its last slot
+/// downwards. A write lands on a slot no finished value occupies, so it is made on every pixel
+/// and only the position advances.
+template <bool kAngle>
+[[gnu::always_inline]] inline void sumRow(const double* epe, const double* angle,
+                                          const uint8_t* setCode, const RowFlows& f,
+                                          size_t width, size_t begin, double* values,
+                                          detail::ComparisonPartial& p) {
+  double sum = 0, sumSq = 0, sumAngle = 0, nocSum = 0, nocSumSq = 0, nocSumAngle = 0;
+  double max = -1, nocMax = -1;  // below every EPE: the first counted pixel takes it
+  long long maxIndex = -1, nocMaxIndex = -1;
+  size_t fl = 0, nocFl = 0, nocStored = 0, otherStored = 0;
+  for (size_t i = 0; i < width; ++i) {
+    const double e = epe[i];
+    const bool counted = e == e;  // NaN: not counted
+    const bool inNoc = counted & (setCode[i] == kAllAndNoc);
+    const double eAll = counted ? e : 0.0, eNoc = inNoc ? e : 0.0;
+    sum += eAll;
+    sumSq += eAll * eAll;
+    nocSum += eNoc;
+    nocSumSq += eNoc * eNoc;
+    if constexpr (kAngle) {
+      const double a = angle[i];  // +0 where not counted
+      sumAngle += a;
+      nocSumAngle += inNoc ? a : 0.0;
+    }
+    if (e > max) {
+      max = e;
+      maxIndex = (long long)(begin + i);
+    }
+    if (inNoc && e > nocMax) {
+      nocMax = e;
+      nocMaxIndex = (long long)(begin + i);
+    }
+    // |truth| is needed only past the absolute threshold.
+    if (e > kFlAbsolutePx) [[unlikely]] {
+      const double ut = f.ut[i], vt = f.vt[i];
+      const bool outlier = e > kFlRelative * std::sqrt(ut * ut + vt * vt);
+      fl += outlier;
+      nocFl += outlier & inNoc;
+    }
+    values[nocStored] = e;
+    values[width - 1 - otherStored] = e;
+    nocStored += inNoc;
+    otherStored += counted & !inNoc;
+  }
+  p.all.sum = sum;
+  p.all.sumSq = sumSq;
+  p.all.sumAngle = sumAngle;
+  p.all.max = max;
+  p.all.maxIndex = maxIndex;
+  p.all.fl = fl;
+  p.noc.sum = nocSum;
+  p.noc.sumSq = nocSumSq;
+  p.noc.sumAngle = nocSumAngle;
+  p.noc.max = nocMax;
+  p.noc.maxIndex = nocMaxIndex;
+  p.noc.fl = nocFl;
+}
+
+/// Per-range row buffers (one TBB range at a time): set codes, EPEs, cosines then angles.
+struct RowBuffers {
+  std::vector<uint8_t> setCode;
+  std::vector<double> epe, angle;
+  explicit RowBuffers(size_t width)
+      : setCode(width), epe(width), angle((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0) {}
+};
+
+/// The whole pass: every row's classes and, per comparison, its partial sums and stored EPEs.
+void passOverRows(std::span<const FlowComparison> comparisons, std::span<const float> baseDepth,
+                  std::span<const uint8_t> mask, MetricsScratch& s) {
+  const FlowField& frame = *comparisons[0].reference;
+  const size_t width = size_t(frame.width), pixels = frame.pixelCount(),
+               count = comparisons.size();
+  const VectorIsa isa = activeVectorIsa();
+  const AcosDegreesFunction acosDegrees = acosDegreesFunction(isa);
+  tbb::parallel_for(tbb::blocked_range<int>(0, frame.height), [&](const tbb::blocked_range<int>& r) {
+    RowBuffers buf(width);
+    const auto row = [&](int j) __attribute__((always_inline)) {
+      const size_t begin = size_t(j) * width;
+      s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, buf.setCode.data());
+      for (size_t c = 0; c < count; ++c) {
+        const FlowComparison& cmp = comparisons[c];
+        const RowFlows f{cmp.reference->u.data() + begin, cmp.reference->v.data() + begin,
+                         cmp.estimate->u.data() + begin, cmp.estimate->v.data() + begin};
+        detail::ComparisonPartial p;
+        rowErrors(f, buf.setCode.data(), width, buf.epe.data(), buf.angle.data(), p);
+        double* values = s.values.data() + c * pixels + begin;
+        if (cmp.angle) {
+          acosDegrees(buf.angle.data(), buf.angle.size());
+          sumRow<true>(buf.epe.data(), buf.angle.data(), buf.setCode.data(), f, width, begin,
+                       values, p);
+        } else {
+          sumRow<false>(buf.epe.data(), buf.angle.data(), buf.setCode.data(), f, width, begin,
+                        values, p);
+        }
+        s.rows[size_t(j) * count + c] = p;
+      }
+    };
+    detail::rowsWith(isa, row, r.begin(), r.end());
+  });
 }
 
 void accumulate(detail::SetPartial& total, const detail::SetPartial& row) {
@@ -149,6 +358,7 @@ void accumulate(detail::SetPartial& total, const detail::SetPartial& row) {
   total.sum += row.sum;
   total.sumSq += row.sumSq;
   total.sumAngle += row.sumAngle;
+  total.lowestPositiveBits = std::min(total.lowestPositiveBits, row.lowestPositiveBits);
   if (row.maxIndex >= 0 && (total.maxIndex < 0 || row.max > total.max)) {
     total.max = row.max;
     total.maxIndex = row.maxIndex;
@@ -163,32 +373,7 @@ void accumulate(MaskCounts& total, const MaskCounts& row) {
   total.sky += row.sky;
 }
 
-/// Nearest-rank percentile (the smallest value with at least P % of the values at or below
-/// it): rank ⌈P·N/100⌉ of the ascending order, computed in integers so no rounding enters.
-size_t nearestRankIndex(int percent, size_t n) {
-  const size_t rank = (size_t(percent) * n + 99) / 100;
-  return std::max<size_t>(rank, 1) - 1;
-}
-
-/// p50/p95/p99 by nth_element: after selecting rank k95 every element before it is ≤ it and
-/// every element after it ≥ it, so p99 is searched in the short upper tail and p50 in the
-/// prefix (≈ 2 N work instead of 3 N). The selected values are order statistics, hence the same
-/// whatever the algorithm's internal order (docs/design.md §8).
-void fillPercentiles(std::vector<double>& values, FlowStats& stats) {
-  const size_t n = values.size();
-  if (n == 0) return;
-  const size_t k50 = nearestRankIndex(50, n), k95 = nearestRankIndex(95, n),
-               k99 = nearestRankIndex(99, n);
-  const auto at = [&](size_t k) { return values.begin() + std::ptrdiff_t(k); };
-  std::nth_element(values.begin(), at(k95), values.end());
-  stats.p95Px = values[k95];
-  if (k99 > k95) std::nth_element(at(k95 + 1), at(k99), values.end());
-  stats.p99Px = values[k99];
-  if (k50 < k95) std::nth_element(values.begin(), at(k50), at(k95));
-  stats.p50Px = values[k50];
-}
-
-FlowStats finishStats(const detail::SetPartial& p, int width) {
+FlowStats finishStats(const detail::SetPartial& p, int width, const FlowComparison& cmp) {
   FlowStats s;
   s.count = p.count;
   s.missing = p.missing;
@@ -208,29 +393,268 @@ FlowStats finishStats(const detail::SetPartial& p, int width) {
   s.over1Frac = double(p.over1) / n;
   s.over3Frac = double(p.over3) / n;
   s.flFrac = double(p.fl) / n;
-  s.aaeDeg = p.sumAngle / n;
+  s.aaeDeg = cmp.angle ? p.sumAngle / n : kNaN;
+  if (!cmp.percentiles) s.p50Px = s.p95Px = s.p99Px = kNaN;
   return s;
 }
 
-/// Copies the counted EPEs of each row into the compacted arrays at offsets fixed by the row
-/// counts (prefix sums), in parallel; the arrays are identical to a serial row-major copy.
-void compactErrors(const FlowField& truth, std::span<const uint8_t> mask, MetricsScratch& s) {
-  const int width = truth.width, height = truth.height;
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
-    for (int j = r.begin(); j < r.end(); ++j) {
-      size_t a = s.allOffset[size_t(j)], b = s.nocOffset[size_t(j)];
-      const size_t begin = size_t(j) * size_t(width);
-      for (size_t idx = begin; idx < begin + size_t(width); ++idx) {
-        const double e = s.epe[idx];
-        if (std::isnan(e)) continue;
-        s.sortedAll[a++] = e;
-        if (mask[idx] == uint8_t(PixelClass::Visible)) s.sortedNoc[b++] = e;
-      }
-    }
-  });
+// ---- percentiles by selection -----------------------------------------------------------------
+//
+// Nearest rank (docs/metrics-notes.md): the value of rank ⌈P·N/100⌉. EPEs are non-negative
+// doubles, whose IEEE bit patterns order as the values do. A histogram over at most
+// kHistogramBins bins of the patterns (zeros in bin 0, the range from the smallest positive
+// pattern to the largest split evenly; both known from the pass) tells which bin holds each
+// rank, and only that bin's values are selected exactly (std::nth_element). One histogram pass
+// serves both sets of a comparison (noc ⊂ all share the bins). An order statistic is a value, so
+// neither the bins, the row chunks nor the order of the stored values change the result
+// (docs/design.md §8).
+
+constexpr size_t kHistogramBins = 4096;
+constexpr size_t kRanks = 3;  // p50, p95, p99
+constexpr size_t kSets = 2;   // all, noc
+// Row chunks per comparison for the histogram and gather passes: two, so that one comparison
+// alone also keeps two threads busy. The result does not depend on it.
+constexpr size_t kRowChunks = 2;
+
+/// Nearest-rank percentile (the smallest value with at least P % of the values at or below
+/// it): rank ⌈P·N/100⌉ of the ascending order, computed in integers so no rounding enters.
+size_t nearestRankIndex(int percent, size_t n) {
+  const size_t rank = (size_t(percent) * n + 99) / 100;
+  return std::max<size_t>(rank, 1) - 1;
 }
 
+/// The bin of a value's bit pattern: 0 for zero, else 1 + (bits − lowest) >> shift.
+struct Binning {
+  uint64_t lowest = 0;  ///< bit pattern of the smallest positive value
+  int shift = 0;
+  size_t bin(double v) const {
+    const uint64_t bits = std::bit_cast<uint64_t>(v);
+    return bits == 0 ? 0 : 1 + size_t((bits - lowest) >> shift);
+  }
+};
+
+Binning binningFor(uint64_t lowestPositiveBits, double maxValue) {
+  Binning b{lowestPositiveBits, 0};
+  const uint64_t span = std::bit_cast<uint64_t>(maxValue) - b.lowest;
+  while ((span >> b.shift) >= kHistogramBins - 1) ++b.shift;
+  return b;
+}
+
+/// Where a rank lies: its bin and its rank among the bin's values.
+struct RankInBin {
+  size_t bin = 0, rank = 0;
+};
+
+RankInBin locateRank(const uint32_t* histogram, size_t rank) {
+  size_t below = 0;
+  for (size_t bin = 0;; ++bin) {
+    if (rank < below + histogram[bin]) return {bin, rank - below};
+    below += histogram[bin];
+  }
+}
+
+/// The stored EPEs of one comparison over rows [rowBegin, rowEnd): f(value, inNoc).
+struct StoredValues {
+  const MetricsScratch& s;
+  size_t comparison, comparisons, width, pixels;
+
+  template <class F>
+  void forEach(size_t rowBegin, size_t rowEnd, F&& f) const {
+    for (size_t j = rowBegin; j < rowEnd; ++j) {
+      const detail::ComparisonPartial& p = s.rows[j * comparisons + comparison];
+      const double* row = s.values.data() + comparison * pixels + j * width;
+      for (size_t k = 0; k < p.noc.count; ++k) f(row[k], true);
+      for (size_t k = width - (p.all.count - p.noc.count); k < width; ++k) f(row[k], false);
+    }
+  }
+};
+
+/// One comparison's selection state between the passes.
+struct Selection {
+  FlowStats* stats[kSets] = {nullptr, nullptr};  ///< null: the set needs no percentiles
+  Binning binning;
+  RankInBin where[kSets][kRanks];
+  bool gather = false;
+};
+
+class PercentileSelector {
+ public:
+  PercentileSelector(std::span<const FlowComparison> comparisons, std::span<FrameMetrics> out,
+                     MetricsScratch& s)
+      : s_(s), count_(comparisons.size()), width_(size_t(comparisons[0].reference->width)),
+        height_(size_t(comparisons[0].reference->height)),
+        pixels_(comparisons[0].reference->pixelCount()), selections_(count_) {
+    for (size_t c = 0; c < count_; ++c) {
+      if (!comparisons[c].percentiles || out[c].all.count == 0) continue;
+      selections_[c].stats[0] = &out[c].all;
+      if (out[c].noc.count > 0) selections_[c].stats[1] = &out[c].noc;
+    }
+    s_.histograms.resize(count_ * kRowChunks * kSets * kHistogramBins);
+    s_.binTargets.assign(count_ * kSets * kHistogramBins, 0);
+    s_.candidates.resize(count_ * kRowChunks * kSets * kRanks);
+  }
+
+  void run(std::span<const uint64_t> lowestPositiveBits) {
+    for (size_t c = 0; c < count_; ++c) {
+      Selection& sel = selections_[c];
+      if (sel.stats[0] != nullptr)
+        sel.binning = binningFor(lowestPositiveBits[c], sel.stats[0]->maxPx);
+    }
+    forEachChunk([&](size_t c, size_t chunk) { histogram(c, chunk); });
+    for (size_t c = 0; c < count_; ++c) locate(c);
+    forEachChunk([&](size_t c, size_t chunk) { gather(c, chunk); });
+    tbb::parallel_for(size_t(0), count_, [&](size_t c) { select(c); });
+  }
+
+ private:
+  template <class F>
+  void forEachChunk(F&& f) {
+    tbb::parallel_for(size_t(0), count_ * kRowChunks, [&](size_t task) {
+      const size_t c = task / kRowChunks;
+      if (selections_[c].stats[0] != nullptr) f(c, task % kRowChunks);
+    });
+  }
+
+  size_t chunkBegin(size_t chunk) const { return height_ * chunk / kRowChunks; }
+  uint32_t* histogramOf(size_t c, size_t chunk, size_t set) {
+    return s_.histograms.data() + ((c * kRowChunks + chunk) * kSets + set) * kHistogramBins;
+  }
+  uint8_t* targetsOf(size_t c, size_t set) {
+    return s_.binTargets.data() + (c * kSets + set) * kHistogramBins;
+  }
+  std::vector<double>& candidatesOf(size_t c, size_t chunk, size_t set, size_t q) {
+    return s_.candidates[((c * kRowChunks + chunk) * kSets + set) * kRanks + q];
+  }
+  StoredValues stored(size_t c) const { return {s_, c, count_, width_, pixels_}; }
+
+  void histogram(size_t c, size_t chunk) {
+    uint32_t* all = histogramOf(c, chunk, 0);
+    uint32_t* noc = histogramOf(c, chunk, 1);
+    std::fill(all, all + kHistogramBins, 0u);
+    std::fill(noc, noc + kHistogramBins, 0u);
+    const Binning binning = selections_[c].binning;
+    stored(c).forEach(chunkBegin(chunk), chunkBegin(chunk + 1), [&](double v, bool inNoc) {
+      const size_t bin = binning.bin(v);
+      ++all[bin];
+      noc[bin] += inNoc;
+    });
+  }
+
+  /// Merges the chunks' histograms and finds each rank's bin; a rank in the zero bin, or in a
+  /// bin of a single bit pattern, is known without selection.
+  void locate(size_t c) {
+    Selection& sel = selections_[c];
+    if (sel.stats[0] == nullptr) return;
+    for (size_t set = 0; set < kSets; ++set) {
+      FlowStats* stats = sel.stats[set];
+      if (stats == nullptr) continue;
+      uint32_t* merged = histogramOf(c, 0, set);
+      for (size_t chunk = 1; chunk < kRowChunks; ++chunk) {
+        const uint32_t* h = histogramOf(c, chunk, set);
+        for (size_t k = 0; k < kHistogramBins; ++k) merged[k] += h[k];
+      }
+      const size_t n = stats->count;
+      const size_t ranks[kRanks] = {nearestRankIndex(50, n), nearestRankIndex(95, n),
+                                    nearestRankIndex(99, n)};
+      double* results[kRanks] = {&stats->p50Px, &stats->p95Px, &stats->p99Px};
+      for (size_t q = 0; q < kRanks; ++q) {
+        const RankInBin w = locateRank(merged, ranks[q]);
+        sel.where[set][q] = w;
+        if (w.bin == 0) {
+          *results[q] = 0.0;
+        } else if (sel.binning.shift == 0) {
+          *results[q] = std::bit_cast<double>(sel.binning.lowest + (w.bin - 1));
+        } else if (targetsOf(c, set)[w.bin] == 0) {
+          targetsOf(c, set)[w.bin] = uint8_t(q + 1);  // the first rank in the bin gathers
+          sel.gather = true;
+        }
+      }
+    }
+  }
+
+  void gather(size_t c, size_t chunk) {
+    if (!selections_[c].gather) return;
+    for (size_t set = 0; set < kSets; ++set)
+      for (size_t q = 0; q < kRanks; ++q) candidatesOf(c, chunk, set, q).clear();
+    const uint8_t* allTargets = targetsOf(c, 0);
+    const uint8_t* nocTargets = targetsOf(c, 1);
+    const Binning binning = selections_[c].binning;
+    stored(c).forEach(chunkBegin(chunk), chunkBegin(chunk + 1), [&](double v, bool inNoc) {
+      const size_t bin = binning.bin(v);
+      if (const uint8_t t = allTargets[bin]) [[unlikely]]
+        candidatesOf(c, chunk, 0, t - 1u).push_back(v);
+      if (const uint8_t t = inNoc ? nocTargets[bin] : 0) [[unlikely]]
+        candidatesOf(c, chunk, 1, t - 1u).push_back(v);
+    });
+  }
+
+  /// nth_element within the bin holding each rank, on the candidates of every chunk.
+  void select(size_t c) {
+    Selection& sel = selections_[c];
+    if (!sel.gather) return;
+    for (size_t set = 0; set < kSets; ++set) {
+      FlowStats* stats = sel.stats[set];
+      if (stats == nullptr) continue;
+      double* results[kRanks] = {&stats->p50Px, &stats->p95Px, &stats->p99Px};
+      uint8_t* targets = targetsOf(c, set);
+      for (size_t q = 0; q < kRanks; ++q) {
+        const RankInBin w = sel.where[set][q];
+        if (w.bin == 0 || sel.binning.shift == 0) continue;
+        const size_t owner = targets[w.bin] - 1u;
+        std::vector<double>& values = candidatesOf(c, 0, set, owner);
+        if (owner == q) {
+          for (size_t chunk = 1; chunk < kRowChunks; ++chunk) {
+            const std::vector<double>& more = candidatesOf(c, chunk, set, owner);
+            values.insert(values.end(), more.begin(), more.end());
+          }
+        }
+        const auto nth = values.begin() + std::ptrdiff_t(w.rank);
+        std::nth_element(values.begin(), nth, values.end());
+        *results[q] = *nth;
+      }
+    }
+  }
+
+  MetricsScratch& s_;
+  size_t count_, width_, height_, pixels_;
+  std::vector<Selection> selections_;
+};
+
 }  // namespace
+
+void compareFlowsBatch(std::span<const FlowComparison> comparisons,
+                       std::span<const float> baseDepth, std::span<const uint8_t> mask,
+                       std::span<FrameMetrics> out, MetricsScratch& s) {
+  validateBatch(comparisons, baseDepth, mask, out);
+  if (comparisons.empty()) return;
+  const FlowField& frame = *comparisons[0].reference;
+  const size_t height = size_t(frame.height), count = comparisons.size();
+  s.values.resize(count * frame.pixelCount());
+  s.rows.resize(height * count);
+  s.rowClasses.resize(height);
+  passOverRows(comparisons, baseDepth, mask, s);
+
+  // Serial reduction in row order: the floating-point sums are the same for any thread count.
+  MaskCounts counts;
+  std::vector<uint64_t> lowest(count);
+  for (const detail::RowClasses& row : s.rowClasses) {
+    if (row.badMaskIndex >= 0) throwBadMask(frame.width, mask, row.badMaskIndex);
+    accumulate(counts, row.counts);
+  }
+  for (size_t c = 0; c < count; ++c) {
+    detail::ComparisonPartial total;
+    for (size_t j = 0; j < height; ++j) {
+      const detail::ComparisonPartial& row = s.rows[j * count + c];
+      accumulate(total.all, row.all);
+      accumulate(total.noc, row.noc);
+    }
+    out[c].all = finishStats(total.all, frame.width, comparisons[c]);
+    out[c].noc = finishStats(total.noc, frame.width, comparisons[c]);
+    out[c].counts = counts;
+    lowest[c] = total.all.lowestPositiveBits;
+  }
+  PercentileSelector(comparisons, out, s).run(lowest);
+}
 
 FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
                           std::span<const float> baseDepth) {
@@ -241,41 +665,9 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
 FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
                           std::span<const float> baseDepth, std::span<const uint8_t> mask,
                           MetricsScratch& s) {
-  validateInputs(truth, estimate, baseDepth, mask);
-  const int height = truth.height;
-  s.epe.resize(truth.pixelCount());
-  s.rows.assign(size_t(height), detail::RowPartial{});
-
-  // Pass 1 (parallel over rows): each row's partial sums go to its own slot.
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
-    for (int j = r.begin(); j < r.end(); ++j)
-      s.rows[size_t(j)] = processRow(j, truth, estimate, baseDepth, mask, s.epe);
-  });
-
-  // Serial reduction in row order: the floating-point sums are the same for any thread count.
-  detail::RowPartial total;
-  s.allOffset.resize(size_t(height));
-  s.nocOffset.resize(size_t(height));
-  for (size_t j = 0; j < s.rows.size(); ++j) {
-    const detail::RowPartial& row = s.rows[j];
-    if (row.badMaskIndex >= 0) throwBadMask(truth.width, mask, row.badMaskIndex);
-    s.allOffset[j] = total.all.count;
-    s.nocOffset[j] = total.noc.count;
-    accumulate(total.all, row.all);
-    accumulate(total.noc, row.noc);
-    accumulate(total.counts, row.counts);
-  }
-
+  const FlowComparison comparison{&truth, &estimate};
   FrameMetrics m;
-  m.all = finishStats(total.all, truth.width);
-  m.noc = finishStats(total.noc, truth.width);
-  m.counts = total.counts;
-
-  s.sortedAll.resize(total.all.count);
-  s.sortedNoc.resize(total.noc.count);
-  compactErrors(truth, mask, s);
-  tbb::parallel_invoke([&] { fillPercentiles(s.sortedAll, m.all); },
-                       [&] { fillPercentiles(s.sortedNoc, m.noc); });
+  compareFlowsBatch(std::span(&comparison, 1), baseDepth, mask, std::span(&m, 1), s);
   return m;
 }
 

@@ -60,15 +60,19 @@ struct FrameMetrics {
 };
 
 namespace detail {
-/// One row's partial sums for one pixel set; rows are reduced serially in row order so the
-/// result does not depend on how TBB splits the rows (docs/design.md §8).
+/// One row's partial sums for one pixel set of one comparison; rows are reduced serially in row
+/// order so the result does not depend on how TBB splits the rows (docs/design.md §8).
 struct SetPartial {
   size_t count = 0, missing = 0, truthMissing = 0, over05 = 0, over1 = 0, over3 = 0, fl = 0;
   double sum = 0, sumSq = 0, sumAngle = 0, max = 0;
   long long maxIndex = -1;  ///< row-major pixel index of `max`; -1 while the row has none
+  uint64_t lowestPositiveBits = ~uint64_t(0);  ///< bit pattern of the smallest EPE > 0 (`all`)
 };
-struct RowPartial {
+struct ComparisonPartial {
   SetPartial all, noc;
+};
+/// What a row contributes independently of the comparisons: its class counts and mask check.
+struct RowClasses {
   MaskCounts counts;
   long long badMaskIndex = -1;  ///< first pixel of the row with a mask value outside 0..4
 };
@@ -76,11 +80,35 @@ struct RowPartial {
 
 /// Reusable buffers so that repeated calls at one resolution do not allocate.
 struct MetricsScratch {
-  std::vector<double> epe;                   ///< per pixel; NaN where the pixel is not counted
-  std::vector<double> sortedAll, sortedNoc;  ///< compacted EPEs for the percentiles
-  std::vector<detail::RowPartial> rows;      ///< per-row partial sums
-  std::vector<size_t> allOffset, nocOffset;  ///< per-row start in sortedAll / sortedNoc
+  /// The counted EPEs per comparison and row, at row j's W slots: `noc` values from the left, the
+  /// other `all` values from the right (docs/metrics-notes.md "Percentiles").
+  std::vector<double> values;
+  std::vector<detail::ComparisonPartial> rows;  ///< per row and comparison (row-major)
+  std::vector<detail::RowClasses> rowClasses;   ///< per row
+  std::vector<uint32_t> histograms;  ///< per comparison, row chunk and set
+  std::vector<uint8_t> binTargets;   ///< per comparison, set and bin: 1 + the rank gathered there
+  std::vector<std::vector<double>> candidates;  ///< the values of the bins holding the ranks
 };
+
+/// One comparison of a batch: `estimate` judged against `reference` (the "truth" of the single
+/// comparison). The flags say which of the two costly statistics are asked for; a statistic
+/// not asked for is NaN and its work is skipped (docs/design.md §4, §7).
+struct FlowComparison {
+  const FlowField* reference = nullptr;
+  const FlowField* estimate = nullptr;
+  bool percentiles = true;  ///< p50/p95/p99
+  bool angle = true;        ///< aae_deg
+};
+
+/// All `comparisons` of one frame in one pass over the pixels: each pixel is classified once
+/// (mask class, base depth) and every comparison's statistics are taken from it. out[c] is,
+/// bit for bit, compareFlows(*comparisons[c].reference, *comparisons[c].estimate, baseDepth,
+/// mask, scratch) for the statistics asked for. Every reference must have the size of the first;
+/// `mask` and `baseDepth` one value per pixel. Throws InputError as compareFlows does (the
+/// reference named "truth"), and when `out` does not hold one FrameMetrics per comparison.
+void compareFlowsBatch(std::span<const FlowComparison> comparisons,
+                       std::span<const float> baseDepth, std::span<const uint8_t> mask,
+                       std::span<FrameMetrics> out, MetricsScratch& scratch);
 
 /// Compares `estimate` against `truth` at the base frame. The pixel classes come from
 /// `truth.mask` (required: one PixelClass per pixel). `baseDepth` is the base frame's depth Z

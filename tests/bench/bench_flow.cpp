@@ -228,6 +228,35 @@ void BM_CompareFlows(benchmark::State& state) {
   setCounters(state, v.frame.pixelCount(), 8.0 + 8.0 + 4.0 + 1.0 + 16.0 + 16.0);
 }
 
+/// The metrics pass per comparison: the five comparisons of one warped frame of the paper run
+/// (validate/sequence.cpp warpFrame: GT vs DI, DI vs LF on GT's mask, GT vs LF, GT vs each
+/// incremental form) in one compareFlowsBatch call; ns_per_px_per_comparison is the goal's unit
+/// (docs/design.md §7).
+void BM_CompareFlowsBatch(benchmark::State& state) {
+  const View& v = view(width(state), height(state));
+  const Intrinsics& in = v.base.intrinsics;
+  FlowField gt, di, lf, diIncremental, lfIncremental;
+  groundTruthWithVisibility(hills(), v.base, v.target, v.frame.depth, gt);
+  depthImageWarp(in, v.frame.depth, benchMotion(), di);
+  const Motion p = benchMotion();
+  const LinearizedFlow lin = linearize(in, v.frame.depth, p * 0.5);  // p0 at half the motion
+  evaluate(lin, p, lf);
+  IncrementalDepthImageWarp(in, v.frame.depth, p, p).next(diIncremental);
+  IncrementalLinearizedFlow(lin, p, p).next(lfIncremental);
+  const FlowComparison comparisons[] = {
+      {&gt, &di}, {&di, &lf}, {&gt, &lf}, {&gt, &diIncremental}, {&gt, &lfIncremental}};
+  FrameMetrics out[std::size(comparisons)];
+  MetricsScratch scratch;
+  for (auto _ : state) {
+    compareFlowsBatch(comparisons, v.frame.depth, gt.mask, out, scratch);
+    benchmark::DoNotOptimize(out);
+  }
+  const double done =
+      double(state.iterations()) * double(v.frame.pixelCount()) * double(std::size(comparisons));
+  state.counters["ns_per_px_per_comparison"] =
+      benchmark::Counter(done * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 /// The longest-interval search's statistic alone (meanEndpointErrorAll) on the same inputs.
 void BM_MeanEndpointErrorAll(benchmark::State& state) {
   const View& v = view(width(state), height(state));
@@ -383,6 +412,7 @@ void contractSizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_GroundTruthWithOcclusion)->Apply(contractSizes);
 BENCHMARK(BM_PrimaryRender)->Apply(contractSizes);
 BENCHMARK(BM_CompareFlows)->Apply(sizes);
+BENCHMARK(BM_CompareFlowsBatch)->Apply(sizes);
 BENCHMARK(BM_MeanEndpointErrorAll)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarp)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarpIsa)->Apply(sizesAndIsas);
