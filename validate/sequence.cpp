@@ -196,12 +196,14 @@ class SequenceRunner {
     }
     {
       ScopedPhase phase(options_.profile, "metrics");
-      // One scratch for all of them: no per-call allocation of the EPE and selection buffers.
-      rec.metrics[kSmallRotation] = compareFlows(gt_, di_, depth, gt_.mask, scratch_);
-      rec.metrics[kLinearization] = compareFlows(di_, lf_, depth, gt_.mask, scratch_);
-      rec.metrics[kTotal] = compareFlows(gt_, lf_, depth, gt_.mask, scratch_);
-      rec.metrics[kDiIncremental] = compareFlows(gt_, diIncremental_, depth, gt_.mask, scratch_);
-      rec.metrics[kLfIncremental] = compareFlows(gt_, lfIncremental_, depth, gt_.mask, scratch_);
+      // The five comparisons in one pass over the pixels (docs/design.md §4, §7), all on the
+      // ground truth's mask (the depth-image warp carries no visibility); one reused scratch.
+      const FlowComparison comparisons[] = {{&gt_, &di_}, {&di_, &lf_}, {&gt_, &lf_},
+                                            {&gt_, &diIncremental_}, {&gt_, &lfIncremental_}};
+      static_assert(kSmallRotation == 0 && kLinearization == 1 && kTotal == 2 &&
+                    kDiIncremental == 3 && kLfIncremental == 4);
+      compareFlowsBatch(comparisons, depth, gt_.mask,
+                        std::span(rec.metrics).first(std::size(comparisons)), scratch_);
       compareCandidate(rec);
     }
     if (options_.imageMetrics) measureImage(target, rec);
