@@ -438,3 +438,269 @@ TEST(MetricsMeanOnly, HandCaseEmptySetAndBadMask) {
 
 }  // namespace
 }  // namespace warpcheck
+
+// ---- compareFlowsBatch: every comparison of a frame in one pass (docs/design.md §4, §7) -----
+
+#include <warpcheck/flow/vector_isa.h>
+
+#include <array>
+#include <random>
+
+namespace warpcheck {
+namespace {
+
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+/// A second estimate for randomCase: the first one shifted, with its own holes and exact ties.
+FlowField otherEstimate(const Case& c) {
+  FlowField e = c.estimate;
+  for (size_t k = 0; k < e.pixelCount(); ++k) {
+    if (k % 7 == 0) e.u[k] = c.truth.u[k] + 1.0f;  // EPE exactly 1: ties across the frame
+    if (k % 11 == 0) e.v[k] = kNaNf;
+    if (k % 13 == 0) e.u[k] = c.truth.u[k], e.v[k] = c.truth.v[k];  // EPE 0
+  }
+  return e;
+}
+
+struct BatchCase {
+  Case c = randomCase(257, 193);
+  FlowField second = otherEstimate(c);
+  // The linearization shape too: an estimate as the reference, judged on the truth's mask.
+  std::array<FlowComparison, 3> comparisons{
+      {{&c.truth, &c.estimate}, {&c.estimate, &second}, {&c.truth, &second}}};
+
+  std::vector<FrameMetrics> batch() const {
+    std::vector<FrameMetrics> out(comparisons.size());
+    MetricsScratch scratch;
+    compareFlowsBatch(comparisons, c.depth, c.truth.mask, out, scratch);
+    return out;
+  }
+};
+
+std::vector<double> flattenAll(const std::vector<FrameMetrics>& ms) {
+  std::vector<double> out;
+  for (const FrameMetrics& m : ms) {
+    const std::vector<double> one = flatten(m);
+    out.insert(out.end(), one.begin(), one.end());
+  }
+  return out;
+}
+
+TEST(MetricsBatch, EqualsOneCallPerComparisonBitForBit) {
+  const BatchCase b;
+  const std::vector<FrameMetrics> batch = b.batch();
+  MetricsScratch scratch;
+  for (size_t k = 0; k < b.comparisons.size(); ++k) {
+    const FlowComparison& cmp = b.comparisons[k];
+    const FrameMetrics single =
+        compareFlows(*cmp.reference, *cmp.estimate, b.c.depth, b.c.truth.mask, scratch);
+    EXPECT_TRUE(sameBits(flatten(batch[k]), flatten(single))) << "comparison " << k;
+  }
+  EXPECT_GT(batch[1].all.truthMissing, 0u);  // the estimate as reference has holes
+}
+
+TEST(MetricsBatch, BitIdenticalForOneAndTwoThreadsAndReusedScratch) {
+  const BatchCase b;
+  std::vector<double> one, two, reused;
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    one = flattenAll(b.batch());
+  }
+  {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
+    two = flattenAll(b.batch());
+    std::vector<FrameMetrics> out(b.comparisons.size());
+    MetricsScratch scratch;
+    compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch);
+    compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch);
+    reused = flattenAll(out);
+  }
+  EXPECT_TRUE(sameBits(one, two));
+  EXPECT_TRUE(sameBits(one, reused));
+}
+
+TEST(MetricsBatch, StatisticsNotAskedForAreNaNAndTheRestUnchanged) {
+  BatchCase b;
+  const std::vector<FrameMetrics> full = b.batch();
+  b.comparisons[0].percentiles = false;
+  b.comparisons[1].angle = false;
+  const std::vector<FrameMetrics> partial = b.batch();
+  for (const FlowStats* s : {&partial[0].all, &partial[0].noc}) {
+    EXPECT_TRUE(std::isnan(s->p50Px) && std::isnan(s->p95Px) && std::isnan(s->p99Px));
+    EXPECT_FALSE(std::isnan(s->aaeDeg));
+  }
+  for (const FlowStats* s : {&partial[1].all, &partial[1].noc}) {
+    EXPECT_TRUE(std::isnan(s->aaeDeg));
+    EXPECT_FALSE(std::isnan(s->p95Px));
+  }
+  // Everything else bit for bit as with every statistic asked for.
+  std::vector<FrameMetrics> masked = full;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (FlowStats* s : {&masked[0].all, &masked[0].noc}) s->p50Px = s->p95Px = s->p99Px = nan;
+  for (FlowStats* s : {&masked[1].all, &masked[1].noc}) s->aaeDeg = nan;
+  EXPECT_TRUE(sameBits(flattenAll(masked), flattenAll(partial)));
+}
+
+TEST(MetricsBatch, BadInputsThrowInputError) {
+  BatchCase b;
+  std::vector<FrameMetrics> out(b.comparisons.size());
+  MetricsScratch scratch;
+  std::vector<FrameMetrics> tooFew(1);
+  EXPECT_THROW(compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, tooFew, scratch),
+               InputError);
+  b.comparisons[2].estimate = nullptr;
+  EXPECT_THROW(compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch),
+               InputError);
+  FlowField transposed;
+  transposed.allocate(193, 257, WithMask::kNo);  // the same pixel count, another shape
+  b.comparisons[2] = {&transposed, &transposed};
+  EXPECT_THROW(compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch),
+               InputError);
+  b = BatchCase();
+  b.c.truth.mask[12345] = 5;
+  EXPECT_THROW(compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch),
+               InputError);
+}
+
+// ---- percentiles by selection against a full sort --------------------------------------------
+
+/// A w×h frame whose EPE at pixel k is exactly |values[k]| (truth 0, estimate (value, 0): the
+/// double sqrt of an exact square), every third pixel Occluded (in `all`, not in `noc`).
+Case epeCase(const std::vector<float>& values, int w) {
+  const int h = int(values.size()) / w;
+  Case c(w, h);
+  for (size_t k = 0; k < values.size(); ++k)
+    c.set(k, 0, 0, values[k], 0, k % 3 == 1 ? PixelClass::Occluded : PixelClass::Visible);
+  return c;
+}
+
+/// Nearest rank of the ascending std::sort, the definition in docs/metrics-notes.md.
+double sortedRank(std::vector<double> v, int percent) {
+  std::sort(v.begin(), v.end());
+  const size_t rank = std::max<size_t>((size_t(percent) * v.size() + 99) / 100, 1);
+  return v[rank - 1];
+}
+
+void expectPercentilesOfFullSort(const Case& c, const char* what) {
+  const FrameMetrics m = c.run();
+  std::vector<double> all, noc;
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) {
+    const double e = std::fabs(double(c.estimate.u[k]));
+    all.push_back(e);
+    if (PixelClass(c.truth.mask[k]) == PixelClass::Visible) noc.push_back(e);
+  }
+  for (auto [stats, values] : {std::pair{&m.all, &all}, std::pair{&m.noc, &noc}}) {
+    EXPECT_EQ(stats->p50Px, sortedRank(*values, 50)) << what;
+    EXPECT_EQ(stats->p95Px, sortedRank(*values, 95)) << what;
+    EXPECT_EQ(stats->p99Px, sortedRank(*values, 99)) << what;
+  }
+}
+
+TEST(MetricsPercentiles, EqualAFullSortOnHardDistributions) {
+  std::mt19937 rng(7);
+  const size_t n = 240 * 101;
+  std::vector<float> v(n);
+  auto fill = [&](auto value) {
+    for (float& x : v) x = float(value());
+  };
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  fill([&] { return 5 * unit(rng); });
+  expectPercentilesOfFullSort(epeCase(v, 240), "uniform");
+  fill([&] { return std::floor(5 * unit(rng)) * 0.25; });  // five values, heavy ties
+  expectPercentilesOfFullSort(epeCase(v, 240), "ties");
+  fill([&] { return unit(rng) < 0.97 ? 0.0 : unit(rng); });  // p50 and p95 are zero
+  expectPercentilesOfFullSort(epeCase(v, 240), "zeros");
+  fill([&] { return 0.0; });
+  expectPercentilesOfFullSort(epeCase(v, 240), "all zero");
+  fill([&] { return 1.5; });
+  expectPercentilesOfFullSort(epeCase(v, 240), "single value");
+  fill([&] { return std::ldexp(unit(rng), int(200 * unit(rng)) - 120); });  // 1e-36 .. 1e24
+  expectPercentilesOfFullSort(epeCase(v, 240), "wide range");
+  // One huge outlier: the bins are coarse and nearly every value shares the first one.
+  fill([&] { return 1.0 + 1e-3 * unit(rng); });
+  v[4321] = 3e38f;
+  expectPercentilesOfFullSort(epeCase(v, 240), "one bin");
+  fill([&] { return unit(rng) < 0.5 ? -1.0 : unit(rng); });  // negative u: EPE is |u|
+  expectPercentilesOfFullSort(epeCase(v, 240), "signs");
+  expectPercentilesOfFullSort(epeCase({2.5f}, 1), "one pixel");
+  expectPercentilesOfFullSort(epeCase({0.0f, 3.0f}, 2), "two pixels");
+}
+
+TEST(MetricsPercentiles, EmptySetsAreNaN) {
+  Case c = epeCase(std::vector<float>(600, 1.0f), 30);
+  for (size_t k = 0; k < 600; ++k)
+    if (k % 3 != 1) c.truth.mask[k] = cls(PixelClass::Sky);  // noc empty, all = the occluded
+  const FrameMetrics m = c.run();
+  EXPECT_EQ(m.all.count, 200u);
+  EXPECT_EQ(m.all.p99Px, 1.0);
+  EXPECT_EQ(m.noc.count, 0u);
+  EXPECT_TRUE(std::isnan(m.noc.p50Px) && std::isnan(m.noc.p95Px) && std::isnan(m.noc.p99Px));
+}
+
+// ---- the angular error: libmvec's acos against std::acos -------------------------------------
+
+// The AAE with the vector acos against the same sum with std::acos, on a random field: each
+// angle is within a few ulp of std::acos (libmvec states ≤ 4 ulp for acos), so the mean of
+// angles below 180° is within 4 · 180 · 2^-52 ≈ 1.6e-13 degrees plus the rounding of the sums;
+// measured on the paper run: ≤ 3.6e-15 deg, 4.8e-16 relative (docs/metrics-notes.md).
+constexpr double kAaeTolDeg = 1e-12;
+
+double stdAcosAaeNoc(const Case& c) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) {
+    if (PixelClass(c.truth.mask[k]) != PixelClass::Visible || std::isnan(c.estimate.u[k])) continue;
+    const double ue = c.estimate.u[k], ve = c.estimate.v[k], ut = c.truth.u[k], vt = c.truth.v[k];
+    const double dot = ue * ut + ve * vt + 1.0;
+    const double norms = std::sqrt((ue * ue + ve * ve + 1.0) * (ut * ut + vt * vt + 1.0));
+    sum += std::acos(std::clamp(dot / norms, -1.0, 1.0)) * (180.0 / std::numbers::pi);
+    ++n;
+  }
+  return sum / double(n);
+}
+
+TEST(MetricsAngle, VectorAcosWithinTheStatedBoundOfStdAcos) {
+  const Case c = randomCase(257, 193);
+  EXPECT_NEAR(c.run().noc.aaeDeg, stdAcosAaeNoc(c), kAaeTolDeg);
+}
+
+TEST(MetricsAngle, KnownAnglesOverAWholeFrame) {
+  // (1,0,1)·(0,1,1) = 1, |.|·|.| = 2: 60° at every pixel of a frame wide enough for the vector
+  // path and its row tail (37 = 9·4 + 1).
+  Case c(37, 11);
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) c.set(k, 0, 1, 1, 0, PixelClass::Visible);
+  EXPECT_NEAR(c.run().all.aaeDeg, 60.0, kAaeTolDeg);
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) c.set(k, 1, 0, -1, 0, PixelClass::Visible);
+  EXPECT_NEAR(c.run().all.aaeDeg, 90.0, kAaeTolDeg);  // (−1,0,1)·(1,0,1) = 0
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) c.set(k, 0, 0, 0, 0, PixelClass::Visible);
+  EXPECT_EQ(c.run().all.aaeDeg, 0.0);  // acos(1) is exactly 0
+}
+
+TEST(MetricsAngle, OnlyTheAngleDependsOnTheVectorIsa) {
+  // Every statistic but the AAE is the same double on SSE2, AVX2 and AVX-512 (IEEE operations
+  // only); the AAE is the same wherever AVX2 runs, as both wide kernels use libmvec's AVX2 acos.
+  const BatchCase b;
+  const auto withIsa = [&](VectorIsa isa) {
+    ScopedVectorIsa scoped(isa);
+    return b.batch();
+  };
+  const auto withoutAngle = [](std::vector<FrameMetrics> ms) {
+    for (FrameMetrics& m : ms) m.all.aaeDeg = m.noc.aaeDeg = 0;
+    return flattenAll(ms);
+  };
+  const std::vector<FrameMetrics> sse2 = withIsa(VectorIsa::Sse2);
+  for (VectorIsa isa : {VectorIsa::Avx2, VectorIsa::Avx512}) {
+    if (!vectorIsaAvailable(isa)) continue;
+    const std::vector<FrameMetrics> wide = withIsa(isa);
+    EXPECT_TRUE(sameBits(withoutAngle(sse2), withoutAngle(wide))) << vectorIsaName(isa);
+    for (size_t c = 0; c < wide.size(); ++c)
+      EXPECT_NEAR(sse2[c].all.aaeDeg, wide[c].all.aaeDeg, kAaeTolDeg) << vectorIsaName(isa);
+  }
+  if (vectorIsaAvailable(VectorIsa::Avx512))
+    EXPECT_TRUE(sameBits(flattenAll(withIsa(VectorIsa::Avx2)), flattenAll(withIsa(VectorIsa::Avx512))));
+}
+
+}  // namespace
+}  // namespace warpcheck
