@@ -105,12 +105,14 @@ void countClass(MaskCounts& counts, PixelClass cls) {
 
 // ---- the pass over the pixels -----------------------------------------------------------------
 //
-// Per row: the pixels are classified once (setCode), then for each comparison three loops run
-// over the row: rowErrors (EPE and the AAE's cosine on every lane, vectorised by the compiler:
-// no branch, every value computed and selected), the vector acos (libmvec), and sumRow, the
-// serial sums in pixel order. Every double sum therefore has the operands and the order of the
-// one-pixel-at-a-time loop it replaces (docs/design.md §8): a pixel outside a set adds +0.0,
-// which leaves a sum of non-negative terms (never −0) unchanged bit for bit.
+// Per row: the pixels are classified once (setCode); then, for each comparison, rowErrors
+// computes on every lane (vectorised by the compiler: no branch, every value computed and
+// selected) the EPE, its terms in each set's sums, the AAE's cosine, and the statistics that do
+// not depend on an order of addition (integer counts, maxima of bit patterns); libmvec turns
+// the cosines into angles; sumRow adds the double sums serially in pixel order. Every double sum
+// therefore has the operands and the order of the one-pixel-at-a-time loop it replaces
+// (docs/design.md §8): a pixel outside a set adds +0.0, which leaves a sum of non-negative terms
+// (never −0) unchanged bit for bit.
 
 /// A pixel's sets (docs/design.md §4): outside both, `all` only, or `all` and `noc`.
 enum SetCode : uint8_t { kOutside = 0, kAllOnly = 1, kAllAndNoc = 2 };
@@ -146,24 +148,34 @@ struct RowFlows {
   const float *ut, *vt, *ue, *ve;
 };
 
+/// One comparison's per-pixel terms of a row: each set's EPE and angle (+0 outside the set).
+/// angleAll holds the cosines until the acos; it is padded to a multiple of kAcosLanes.
+struct RowTerms {
+  double *epeAll, *epeNoc, *angleAll, *angleNoc;
+};
+
 [[gnu::always_inline]] inline bool isFinite(double x) { return std::fabs(x) <= DBL_MAX; }
 
-/// EPE (NaN where the pixel is not counted) and the AAE's cosine (1 there, so its angle is +0)
-/// for each pixel of the row, and the integer counters of both sets, which do not depend on
-/// the order of addition. Inside a set a non-finite truth counts as truth_missing, else a
-/// non-finite estimate as missing (docs/metrics-notes.md).
+/// All lanes set when `b`, for masking bit patterns without a branch.
+[[gnu::always_inline]] inline uint64_t laneMask(bool b) { return uint64_t(0) - uint64_t(b); }
+
+/// The EPE of each pixel of the row into `epe` (NaN where the pixel is not counted), its terms
+/// and cosines into `t`, and the integer counters, maxima and smallest positive EPE of both
+/// sets. Inside a set a non-finite truth counts as truth_missing, else a non-finite estimate as
+/// missing (docs/metrics-notes.md).
 [[gnu::always_inline]] inline void rowErrors(const RowFlows& f, const uint8_t* setCode,
-                                             size_t width, double* epe, double* cosine,
+                                             size_t width, double* epe, const RowTerms& t,
                                              detail::ComparisonPartial& p) {
   size_t count = 0, truthMissing = 0, missing = 0, over05 = 0, over1 = 0, over3 = 0;
   size_t nocCount = 0, nocTruthMissing = 0, nocMissing = 0, nocOver05 = 0, nocOver1 = 0,
          nocOver3 = 0;
-  uint64_t lowestPositiveBelow = ~uint64_t(0);  // min over counted EPEs of (bits − 1)
+  // Bit patterns of non-negative doubles order as the values; bits − 1 wraps a zero to the top.
+  uint64_t maxBits = 0, nocMaxBits = 0, lowestPositiveBelow = ~uint64_t(0);
   for (size_t i = 0; i < width; ++i) {
     const double ut = f.ut[i], vt = f.vt[i], ue = f.ue[i], ve = f.ve[i];
     const bool inAll = setCode[i] != kOutside, inNoc = setCode[i] == kAllAndNoc;
     const bool truthOk = isFinite(ut) & isFinite(vt), estimateOk = isFinite(ue) & isFinite(ve);
-    const bool counted = inAll & truthOk & estimateOk;
+    const bool counted = inAll & truthOk & estimateOk, countedNoc = counted & inNoc;
     const bool noTruth = inAll & !truthOk, noEstimate = inAll & truthOk & !estimateOk;
     const double du = ue - ut, dv = ve - vt;
     const double e = std::sqrt(du * du + dv * dv);
@@ -173,7 +185,9 @@ struct RowFlows {
     const double norms = std::sqrt((ue * ue + ve * ve + 1.0) * (ut * ut + vt * vt + 1.0));
     const double cosAngle = std::clamp(dot / norms, -1.0, 1.0);
     epe[i] = counted ? e : kNaN;
-    cosine[i] = counted ? cosAngle : 1.0;
+    t.epeAll[i] = counted ? e : 0.0;
+    t.epeNoc[i] = countedNoc ? e : 0.0;
+    t.angleAll[i] = counted ? cosAngle : 1.0;  // acos(1) = +0
     const bool o05 = counted & (e > 0.5), o1 = counted & (e > 1.0), o3 = counted & (e > 3.0);
     count += counted;
     truthMissing += noTruth;
@@ -181,32 +195,24 @@ struct RowFlows {
     over05 += o05;
     over1 += o1;
     over3 += o3;
-    nocCount += counted & inNoc;
+    nocCount += countedNoc;
     nocTruthMissing += noTruth & inNoc;
     nocMissing += noEstimate & inNoc;
     nocOver05 += o05 & inNoc;
     nocOver1 += o1 & inNoc;
     nocOver3 += o3 & inNoc;
-    // The percentiles' binning range: bit patterns of non-negative doubles order as the
-    // values, and bits − 1 wraps a zero to the top (written so that the compiler vectorises it).
-    const uint64_t belowBits =
-        (std::bit_cast<uint64_t>(e) - 1) | (uint64_t(0) - uint64_t(!counted));
-    lowestPositiveBelow = std::min(lowestPositiveBelow, belowBits);
+    const uint64_t bits = std::bit_cast<uint64_t>(e);
+    maxBits = std::max(maxBits, bits & laneMask(counted));
+    nocMaxBits = std::max(nocMaxBits, bits & laneMask(countedNoc));
+    lowestPositiveBelow = std::min(lowestPositiveBelow, (bits - 1) | laneMask(!counted));
   }
-  p.all.lowestPositiveBits = lowestPositiveBelow == ~uint64_t(0) ? lowestPositiveBelow
-                                                                 : lowestPositiveBelow + 1;
-  p.all.count = count;
-  p.all.truthMissing = truthMissing;
-  p.all.missing = missing;
-  p.all.over05 = over05;
-  p.all.over1 = over1;
-  p.all.over3 = over3;
-  p.noc.count = nocCount;
-  p.noc.truthMissing = nocTruthMissing;
-  p.noc.missing = nocMissing;
-  p.noc.over05 = nocOver05;
-  p.noc.over1 = nocOver1;
-  p.noc.over3 = nocOver3;
+  p.all = {.count = count, .missing = missing, .truthMissing = truthMissing, .over05 = over05,
+           .over1 = over1, .over3 = over3, .max = std::bit_cast<double>(maxBits)};
+  p.noc = {.count = nocCount, .missing = nocMissing, .truthMissing = nocTruthMissing,
+           .over05 = nocOver05, .over1 = nocOver1, .over3 = nocOver3,
+           .max = std::bit_cast<double>(nocMaxBits)};
+  p.all.lowestPositiveBits =
+      lowestPositiveBelow == ~uint64_t(0) ? lowestPositiveBelow : lowestPositiveBelow + 1;
 }
 
 /// x[i] ← acos(x[i]) · 180/π for i < n (n a multiple of kAcosLanes).
@@ -242,77 +248,62 @@ AcosDegreesFunction acosDegreesFunction(VectorIsa isa) {
 #endif
 }
 
-/// The serial part of a row, in pixel order: the double sums, the maximum (strict '>' keeps
-/// the first pixel on ties), the Fl test and the counted EPEs stored for the percentiles —
-/// `noc` values from the row's first slot upwards, the other `all` values from its last slot
-/// downwards. A write lands on a slot no finished value occupies, so it is made on every pixel
-/// and only the position advances.
+[[gnu::always_inline]] inline void nocAngles(const uint8_t* setCode, size_t width,
+                                             const RowTerms& t) {
+  for (size_t i = 0; i < width; ++i) t.angleNoc[i] = setCode[i] == kAllAndNoc ? t.angleAll[i] : 0.0;
+}
+
+/// The double sums of a row, serially in pixel order.
 template <bool kAngle>
-[[gnu::always_inline]] inline void sumRow(const double* epe, const double* angle,
-                                          const uint8_t* setCode, const RowFlows& f,
-                                          size_t width, size_t begin, double* values,
+[[gnu::always_inline]] inline void sumRow(const RowTerms& t, size_t width,
                                           detail::ComparisonPartial& p) {
   double sum = 0, sumSq = 0, sumAngle = 0, nocSum = 0, nocSumSq = 0, nocSumAngle = 0;
-  double max = -1, nocMax = -1;  // below every EPE: the first counted pixel takes it
-  long long maxIndex = -1, nocMaxIndex = -1;
-  size_t fl = 0, nocFl = 0, nocStored = 0, otherStored = 0;
   for (size_t i = 0; i < width; ++i) {
-    const double e = epe[i];
-    const bool counted = e == e;  // NaN: not counted
-    const bool inNoc = counted & (setCode[i] == kAllAndNoc);
-    const double eAll = counted ? e : 0.0, eNoc = inNoc ? e : 0.0;
-    sum += eAll;
-    sumSq += eAll * eAll;
+    const double e = t.epeAll[i], eNoc = t.epeNoc[i];
+    sum += e;
+    sumSq += e * e;
     nocSum += eNoc;
     nocSumSq += eNoc * eNoc;
     if constexpr (kAngle) {
-      const double a = angle[i];  // +0 where not counted
-      sumAngle += a;
-      nocSumAngle += inNoc ? a : 0.0;
+      sumAngle += t.angleAll[i];
+      nocSumAngle += t.angleNoc[i];
     }
-    if (e > max) {
-      max = e;
-      maxIndex = (long long)(begin + i);
-    }
-    if (inNoc && e > nocMax) {
-      nocMax = e;
-      nocMaxIndex = (long long)(begin + i);
-    }
-    // |truth| is needed only past the absolute threshold.
-    if (e > kFlAbsolutePx) [[unlikely]] {
-      const double ut = f.ut[i], vt = f.vt[i];
-      const bool outlier = e > kFlRelative * std::sqrt(ut * ut + vt * vt);
-      fl += outlier;
-      nocFl += outlier & inNoc;
-    }
-    values[nocStored] = e;
-    values[width - 1 - otherStored] = e;
-    nocStored += inNoc;
-    otherStored += counted & !inNoc;
   }
   p.all.sum = sum;
   p.all.sumSq = sumSq;
   p.all.sumAngle = sumAngle;
-  p.all.max = max;
-  p.all.maxIndex = maxIndex;
-  p.all.fl = fl;
   p.noc.sum = nocSum;
   p.noc.sumSq = nocSumSq;
   p.noc.sumAngle = nocSumAngle;
-  p.noc.max = nocMax;
-  p.noc.maxIndex = nocMaxIndex;
-  p.noc.fl = nocFl;
 }
 
-/// Per-range row buffers (one TBB range at a time): set codes, EPEs, cosines then angles.
+/// KITTI Fl of a row: |truth| is needed only past the absolute threshold, so rows without an
+/// EPE > 3 px skip this (rowErrors counted them in over3).
+[[gnu::always_inline]] inline void flRow(const RowFlows& f, const uint8_t* setCode,
+                                         const RowTerms& t, size_t width,
+                                         detail::ComparisonPartial& p) {
+  for (size_t i = 0; i < width; ++i) {
+    const double e = t.epeAll[i];
+    if (!(e > kFlAbsolutePx)) continue;
+    const double ut = f.ut[i], vt = f.vt[i];
+    const bool outlier = e > kFlRelative * std::sqrt(ut * ut + vt * vt);
+    p.all.fl += outlier;
+    p.noc.fl += outlier & (setCode[i] == kAllAndNoc);
+  }
+}
+
+/// Per-range row buffers (one TBB range at a time).
 struct RowBuffers {
-  std::vector<uint8_t> setCode;
-  std::vector<double> epe, angle;
+  std::vector<double> epeAll, epeNoc, angleAll, angleNoc;
   explicit RowBuffers(size_t width)
-      : setCode(width), epe(width), angle((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0) {}
+      : epeAll(width), epeNoc(width),
+        angleAll((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0), angleNoc(width) {}
+  RowTerms terms() {
+    return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()};
+  }
 };
 
-/// The whole pass: every row's classes and, per comparison, its partial sums and stored EPEs.
+/// The whole pass: every row's classes and, per comparison, its partial sums and EPEs.
 void passOverRows(std::span<const FlowComparison> comparisons, std::span<const float> baseDepth,
                   std::span<const uint8_t> mask, MetricsScratch& s) {
   const FlowField& frame = *comparisons[0].reference;
@@ -322,24 +313,25 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
   const AcosDegreesFunction acosDegrees = acosDegreesFunction(isa);
   tbb::parallel_for(tbb::blocked_range<int>(0, frame.height), [&](const tbb::blocked_range<int>& r) {
     RowBuffers buf(width);
+    const RowTerms t = buf.terms();
     const auto row = [&](int j) __attribute__((always_inline)) {
       const size_t begin = size_t(j) * width;
-      s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, buf.setCode.data());
+      uint8_t* setCode = s.setCode.data() + begin;
+      s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, setCode);
       for (size_t c = 0; c < count; ++c) {
         const FlowComparison& cmp = comparisons[c];
         const RowFlows f{cmp.reference->u.data() + begin, cmp.reference->v.data() + begin,
                          cmp.estimate->u.data() + begin, cmp.estimate->v.data() + begin};
         detail::ComparisonPartial p;
-        rowErrors(f, buf.setCode.data(), width, buf.epe.data(), buf.angle.data(), p);
-        double* values = s.values.data() + c * pixels + begin;
+        rowErrors(f, setCode, width, s.epe.data() + c * pixels + begin, t, p);
         if (cmp.angle) {
-          acosDegrees(buf.angle.data(), buf.angle.size());
-          sumRow<true>(buf.epe.data(), buf.angle.data(), buf.setCode.data(), f, width, begin,
-                       values, p);
+          acosDegrees(t.angleAll, buf.angleAll.size());
+          nocAngles(setCode, width, t);
+          sumRow<true>(t, width, p);
         } else {
-          sumRow<false>(buf.epe.data(), buf.angle.data(), buf.setCode.data(), f, width, begin,
-                        values, p);
+          sumRow<false>(t, width, p);
         }
+        if (p.all.over3 > 0) flRow(f, setCode, t, width, p);
         s.rows[size_t(j) * count + c] = p;
       }
     };
@@ -347,7 +339,17 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
   });
 }
 
-void accumulate(detail::SetPartial& total, const detail::SetPartial& row) {
+void accumulate(MaskCounts& total, const MaskCounts& row) {
+  total.visible += row.visible;
+  total.occluded += row.occluded;
+  total.outOfFrame += row.outOfFrame;
+  total.behind += row.behind;
+  total.sky += row.sky;
+}
+
+/// Adds row j's partial; the maximum keeps the first row holding it (strict '>').
+void accumulate(detail::SetPartial& total, const detail::SetPartial& row, size_t j,
+                long long& maxRow) {
   total.count += row.count;
   total.missing += row.missing;
   total.truthMissing += row.truthMissing;
@@ -359,18 +361,21 @@ void accumulate(detail::SetPartial& total, const detail::SetPartial& row) {
   total.sumSq += row.sumSq;
   total.sumAngle += row.sumAngle;
   total.lowestPositiveBits = std::min(total.lowestPositiveBits, row.lowestPositiveBits);
-  if (row.maxIndex >= 0 && (total.maxIndex < 0 || row.max > total.max)) {
+  if (row.count > 0 && (maxRow < 0 || row.max > total.max)) {
     total.max = row.max;
-    total.maxIndex = row.maxIndex;
+    maxRow = (long long)j;
   }
 }
 
-void accumulate(MaskCounts& total, const MaskCounts& row) {
-  total.visible += row.visible;
-  total.occluded += row.occluded;
-  total.outOfFrame += row.outOfFrame;
-  total.behind += row.behind;
-  total.sky += row.sky;
+/// The first pixel of row `maxRow` whose EPE is the set's maximum: with the first row holding
+/// it, the first in row-major order (the tie rule of docs/metrics-notes.md).
+long long firstPixelOfMax(std::span<const double> epe, std::span<const uint8_t> setCode,
+                          size_t width, long long maxRow, double max, bool noc) {
+  if (maxRow < 0) return -1;
+  const size_t begin = size_t(maxRow) * width;
+  for (size_t idx = begin; idx < begin + width; ++idx)
+    if (epe[idx] == max && (!noc || setCode[idx] == kAllAndNoc)) return (long long)idx;
+  return -1;
 }
 
 FlowStats finishStats(const detail::SetPartial& p, int width, const FlowComparison& cmp) {
@@ -405,16 +410,18 @@ FlowStats finishStats(const detail::SetPartial& p, int width, const FlowComparis
 // kHistogramBins bins of the patterns (zeros in bin 0, the range from the smallest positive
 // pattern to the largest split evenly; both known from the pass) tells which bin holds each
 // rank, and only that bin's values are selected exactly (std::nth_element). One histogram pass
-// serves both sets of a comparison (noc ⊂ all share the bins). An order statistic is a value, so
-// neither the bins, the row chunks nor the order of the stored values change the result
-// (docs/design.md §8).
+// over the comparison's per-pixel EPEs serves both sets (noc ⊂ all share the bins; a pixel not
+// counted goes to a discard bin). An order statistic is a value, so neither the bins, the pixel
+// chunks nor the order of the values change the result (docs/design.md §8).
 
 constexpr size_t kHistogramBins = 4096;
+constexpr size_t kDiscardBin = kHistogramBins;  // pixels not counted (NaN EPE)
+constexpr size_t kBinSlots = kHistogramBins + 1;
 constexpr size_t kRanks = 3;  // p50, p95, p99
 constexpr size_t kSets = 2;   // all, noc
-// Row chunks per comparison for the histogram and gather passes: two, so that one comparison
+// Pixel chunks per comparison for the histogram and gather passes: two, so that one comparison
 // alone also keeps two threads busy. The result does not depend on it.
-constexpr size_t kRowChunks = 2;
+constexpr size_t kChunks = 2;
 
 /// Nearest-rank percentile (the smallest value with at least P % of the values at or below
 /// it): rank ⌈P·N/100⌉ of the ascending order, computed in integers so no rounding enters.
@@ -423,19 +430,22 @@ size_t nearestRankIndex(int percent, size_t n) {
   return std::max<size_t>(rank, 1) - 1;
 }
 
-/// The bin of a value's bit pattern: 0 for zero, else 1 + (bits − lowest) >> shift.
+/// The bin of an EPE's bit pattern: 0 for zero, 1 + (bits − lowest) >> shift up to the largest,
+/// kDiscardBin above it (NaN: not counted).
 struct Binning {
-  uint64_t lowest = 0;  ///< bit pattern of the smallest positive value
+  uint64_t lowest = 0;   ///< bit pattern of the smallest positive value
+  uint64_t highest = 0;  ///< bit pattern of the largest value
   int shift = 0;
   size_t bin(double v) const {
     const uint64_t bits = std::bit_cast<uint64_t>(v);
+    if (bits > highest) return kDiscardBin;
     return bits == 0 ? 0 : 1 + size_t((bits - lowest) >> shift);
   }
 };
 
 Binning binningFor(uint64_t lowestPositiveBits, double maxValue) {
-  Binning b{lowestPositiveBits, 0};
-  const uint64_t span = std::bit_cast<uint64_t>(maxValue) - b.lowest;
+  Binning b{lowestPositiveBits, std::bit_cast<uint64_t>(maxValue), 0};
+  const uint64_t span = b.highest - b.lowest;
   while ((span >> b.shift) >= kHistogramBins - 1) ++b.shift;
   return b;
 }
@@ -452,22 +462,6 @@ RankInBin locateRank(const uint32_t* histogram, size_t rank) {
     below += histogram[bin];
   }
 }
-
-/// The stored EPEs of one comparison over rows [rowBegin, rowEnd): f(value, inNoc).
-struct StoredValues {
-  const MetricsScratch& s;
-  size_t comparison, comparisons, width, pixels;
-
-  template <class F>
-  void forEach(size_t rowBegin, size_t rowEnd, F&& f) const {
-    for (size_t j = rowBegin; j < rowEnd; ++j) {
-      const detail::ComparisonPartial& p = s.rows[j * comparisons + comparison];
-      const double* row = s.values.data() + comparison * pixels + j * width;
-      for (size_t k = 0; k < p.noc.count; ++k) f(row[k], true);
-      for (size_t k = width - (p.all.count - p.noc.count); k < width; ++k) f(row[k], false);
-    }
-  }
-};
 
 /// One comparison's selection state between the passes.
 struct Selection {
@@ -489,9 +483,9 @@ class PercentileSelector {
       selections_[c].stats[0] = &out[c].all;
       if (out[c].noc.count > 0) selections_[c].stats[1] = &out[c].noc;
     }
-    s_.histograms.resize(count_ * kRowChunks * kSets * kHistogramBins);
-    s_.binTargets.assign(count_ * kSets * kHistogramBins, 0);
-    s_.candidates.resize(count_ * kRowChunks * kSets * kRanks);
+    s_.histograms.resize(count_ * kChunks * kSets * kBinSlots);
+    s_.binTargets.assign(count_ * kSets * kBinSlots, 0);
+    s_.candidates.resize(count_ * kChunks * kSets * kRanks);
   }
 
   void run(std::span<const uint64_t> lowestPositiveBits) {
@@ -509,31 +503,38 @@ class PercentileSelector {
  private:
   template <class F>
   void forEachChunk(F&& f) {
-    tbb::parallel_for(size_t(0), count_ * kRowChunks, [&](size_t task) {
-      const size_t c = task / kRowChunks;
-      if (selections_[c].stats[0] != nullptr) f(c, task % kRowChunks);
+    tbb::parallel_for(size_t(0), count_ * kChunks, [&](size_t task) {
+      const size_t c = task / kChunks;
+      if (selections_[c].stats[0] != nullptr) f(c, task % kChunks);
     });
   }
 
-  size_t chunkBegin(size_t chunk) const { return height_ * chunk / kRowChunks; }
+  size_t chunkBegin(size_t chunk) const { return pixels_ * chunk / kChunks; }
   uint32_t* histogramOf(size_t c, size_t chunk, size_t set) {
-    return s_.histograms.data() + ((c * kRowChunks + chunk) * kSets + set) * kHistogramBins;
+    return s_.histograms.data() + ((c * kChunks + chunk) * kSets + set) * kBinSlots;
   }
   uint8_t* targetsOf(size_t c, size_t set) {
-    return s_.binTargets.data() + (c * kSets + set) * kHistogramBins;
+    return s_.binTargets.data() + (c * kSets + set) * kBinSlots;
+  }
+  /// f(epe, inNoc) for each pixel of the chunk; the binning discards the pixels not counted.
+  template <class F>
+  void forEachPixel(size_t c, size_t chunk, F&& f) const {
+    const double* epe = s_.epe.data() + c * pixels_;
+    const uint8_t* setCode = s_.setCode.data();
+    for (size_t idx = chunkBegin(chunk); idx < chunkBegin(chunk + 1); ++idx)
+      f(epe[idx], setCode[idx] == kAllAndNoc);
   }
   std::vector<double>& candidatesOf(size_t c, size_t chunk, size_t set, size_t q) {
-    return s_.candidates[((c * kRowChunks + chunk) * kSets + set) * kRanks + q];
+    return s_.candidates[((c * kChunks + chunk) * kSets + set) * kRanks + q];
   }
-  StoredValues stored(size_t c) const { return {s_, c, count_, width_, pixels_}; }
 
   void histogram(size_t c, size_t chunk) {
     uint32_t* all = histogramOf(c, chunk, 0);
     uint32_t* noc = histogramOf(c, chunk, 1);
-    std::fill(all, all + kHistogramBins, 0u);
-    std::fill(noc, noc + kHistogramBins, 0u);
+    std::fill(all, all + kBinSlots, 0u);
+    std::fill(noc, noc + kBinSlots, 0u);
     const Binning binning = selections_[c].binning;
-    stored(c).forEach(chunkBegin(chunk), chunkBegin(chunk + 1), [&](double v, bool inNoc) {
+    forEachPixel(c, chunk, [&](double v, bool inNoc) {
       const size_t bin = binning.bin(v);
       ++all[bin];
       noc[bin] += inNoc;
@@ -549,9 +550,9 @@ class PercentileSelector {
       FlowStats* stats = sel.stats[set];
       if (stats == nullptr) continue;
       uint32_t* merged = histogramOf(c, 0, set);
-      for (size_t chunk = 1; chunk < kRowChunks; ++chunk) {
+      for (size_t chunk = 1; chunk < kChunks; ++chunk) {
         const uint32_t* h = histogramOf(c, chunk, set);
-        for (size_t k = 0; k < kHistogramBins; ++k) merged[k] += h[k];
+        for (size_t k = 0; k < kBinSlots; ++k) merged[k] += h[k];
       }
       const size_t n = stats->count;
       const size_t ranks[kRanks] = {nearestRankIndex(50, n), nearestRankIndex(95, n),
@@ -579,7 +580,7 @@ class PercentileSelector {
     const uint8_t* allTargets = targetsOf(c, 0);
     const uint8_t* nocTargets = targetsOf(c, 1);
     const Binning binning = selections_[c].binning;
-    stored(c).forEach(chunkBegin(chunk), chunkBegin(chunk + 1), [&](double v, bool inNoc) {
+    forEachPixel(c, chunk, [&](double v, bool inNoc) {
       const size_t bin = binning.bin(v);
       if (const uint8_t t = allTargets[bin]) [[unlikely]]
         candidatesOf(c, chunk, 0, t - 1u).push_back(v);
@@ -603,7 +604,7 @@ class PercentileSelector {
         const size_t owner = targets[w.bin] - 1u;
         std::vector<double>& values = candidatesOf(c, 0, set, owner);
         if (owner == q) {
-          for (size_t chunk = 1; chunk < kRowChunks; ++chunk) {
+          for (size_t chunk = 1; chunk < kChunks; ++chunk) {
             const std::vector<double>& more = candidatesOf(c, chunk, set, owner);
             values.insert(values.end(), more.begin(), more.end());
           }
@@ -628,32 +629,38 @@ void compareFlowsBatch(std::span<const FlowComparison> comparisons,
   validateBatch(comparisons, baseDepth, mask, out);
   if (comparisons.empty()) return;
   const FlowField& frame = *comparisons[0].reference;
-  const size_t height = size_t(frame.height), count = comparisons.size();
-  s.values.resize(count * frame.pixelCount());
+  const size_t width = size_t(frame.width), height = size_t(frame.height),
+               pixels = frame.pixelCount(), count = comparisons.size();
+  s.epe.resize(count * pixels);
+  s.setCode.resize(pixels);
   s.rows.resize(height * count);
   s.rowClasses.resize(height);
   passOverRows(comparisons, baseDepth, mask, s);
 
   // Serial reduction in row order: the floating-point sums are the same for any thread count.
   MaskCounts counts;
-  std::vector<uint64_t> lowest(count);
   for (const detail::RowClasses& row : s.rowClasses) {
     if (row.badMaskIndex >= 0) throwBadMask(frame.width, mask, row.badMaskIndex);
     accumulate(counts, row.counts);
   }
+  s.lowestPositiveBits.resize(count);
   for (size_t c = 0; c < count; ++c) {
     detail::ComparisonPartial total;
+    long long allMaxRow = -1, nocMaxRow = -1;
     for (size_t j = 0; j < height; ++j) {
       const detail::ComparisonPartial& row = s.rows[j * count + c];
-      accumulate(total.all, row.all);
-      accumulate(total.noc, row.noc);
+      accumulate(total.all, row.all, j, allMaxRow);
+      accumulate(total.noc, row.noc, j, nocMaxRow);
     }
+    const std::span<const double> epe(s.epe.data() + c * pixels, pixels);
+    total.all.maxIndex = firstPixelOfMax(epe, s.setCode, width, allMaxRow, total.all.max, false);
+    total.noc.maxIndex = firstPixelOfMax(epe, s.setCode, width, nocMaxRow, total.noc.max, true);
     out[c].all = finishStats(total.all, frame.width, comparisons[c]);
     out[c].noc = finishStats(total.noc, frame.width, comparisons[c]);
     out[c].counts = counts;
-    lowest[c] = total.all.lowestPositiveBits;
+    s.lowestPositiveBits[c] = total.all.lowestPositiveBits;
   }
-  PercentileSelector(comparisons, out, s).run(lowest);
+  PercentileSelector(comparisons, out, s).run(s.lowestPositiveBits);
 }
 
 FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,

@@ -65,7 +65,7 @@ namespace detail {
 struct SetPartial {
   size_t count = 0, missing = 0, truthMissing = 0, over05 = 0, over1 = 0, over3 = 0, fl = 0;
   double sum = 0, sumSq = 0, sumAngle = 0, max = 0;
-  long long maxIndex = -1;  ///< row-major pixel index of `max`; -1 while the row has none
+  long long maxIndex = -1;  ///< row-major pixel index of `max` (of the frame's total only)
   uint64_t lowestPositiveBits = ~uint64_t(0);  ///< bit pattern of the smallest EPE > 0 (`all`)
 };
 struct ComparisonPartial {
@@ -80,12 +80,12 @@ struct RowClasses {
 
 /// Reusable buffers so that repeated calls at one resolution do not allocate.
 struct MetricsScratch {
-  /// The counted EPEs per comparison and row, at row j's W slots: `noc` values from the left, the
-  /// other `all` values from the right (docs/metrics-notes.md "Percentiles").
-  std::vector<double> values;
+  std::vector<double> epe;         ///< per comparison and pixel; NaN where the pixel is not counted
+  std::vector<uint8_t> setCode;    ///< per pixel: outside, `all` only, `all` and `noc`
   std::vector<detail::ComparisonPartial> rows;  ///< per row and comparison (row-major)
   std::vector<detail::RowClasses> rowClasses;   ///< per row
-  std::vector<uint32_t> histograms;  ///< per comparison, row chunk and set
+  std::vector<uint64_t> lowestPositiveBits;     ///< per comparison: the percentiles' bin range
+  std::vector<uint32_t> histograms;  ///< per comparison, pixel chunk and set
   std::vector<uint8_t> binTargets;   ///< per comparison, set and bin: 1 + the rank gathered there
   std::vector<std::vector<double>> candidates;  ///< the values of the bins holding the ranks
 };

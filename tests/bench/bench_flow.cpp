@@ -232,7 +232,7 @@ void BM_CompareFlows(benchmark::State& state) {
 /// (validate/sequence.cpp warpFrame: GT vs DI, DI vs LF on GT's mask, GT vs LF, GT vs each
 /// incremental form) in one compareFlowsBatch call; ns_per_px_per_comparison is the goal's unit
 /// (docs/design.md §7).
-void BM_CompareFlowsBatch(benchmark::State& state) {
+void compareFlowsBatchOnFrame(benchmark::State& state) {
   const View& v = view(width(state), height(state));
   const Intrinsics& in = v.base.intrinsics;
   FlowField gt, di, lf, diIncremental, lfIncremental;
@@ -255,6 +255,15 @@ void BM_CompareFlowsBatch(benchmark::State& state) {
       double(state.iterations()) * double(v.frame.pixelCount()) * double(std::size(comparisons));
   state.counters["ns_per_px_per_comparison"] =
       benchmark::Counter(done * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_CompareFlowsBatch(benchmark::State& state) { compareFlowsBatchOnFrame(state); }
+
+/// The same on one TBB thread: its CPU time is the whole work, which a machine shared with other
+/// jobs disturbs less than the wall time of two threads.
+void BM_CompareFlowsBatchOneThread(benchmark::State& state) {
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  compareFlowsBatchOnFrame(state);
 }
 
 /// The longest-interval search's statistic alone (meanEndpointErrorAll) on the same inputs.
@@ -413,6 +422,7 @@ BENCHMARK(BM_GroundTruthWithOcclusion)->Apply(contractSizes);
 BENCHMARK(BM_PrimaryRender)->Apply(contractSizes);
 BENCHMARK(BM_CompareFlows)->Apply(sizes);
 BENCHMARK(BM_CompareFlowsBatch)->Apply(sizes);
+BENCHMARK(BM_CompareFlowsBatchOneThread)->Apply(sizes);
 BENCHMARK(BM_MeanEndpointErrorAll)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarp)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarpIsa)->Apply(sizesAndIsas);
