@@ -1,8 +1,7 @@
-#include <warpcheck/validate/metrics.h>
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
+#include <warpcheck/validate/metrics.h>
 
 #include <algorithm>
 #include <array>
@@ -206,10 +205,19 @@ struct RowTerms {
     nocMaxBits = std::max(nocMaxBits, bits & laneMask(countedNoc));
     lowestPositiveBelow = std::min(lowestPositiveBelow, (bits - 1) | laneMask(!counted));
   }
-  p.all = {.count = count, .missing = missing, .truthMissing = truthMissing, .over05 = over05,
-           .over1 = over1, .over3 = over3, .max = std::bit_cast<double>(maxBits)};
-  p.noc = {.count = nocCount, .missing = nocMissing, .truthMissing = nocTruthMissing,
-           .over05 = nocOver05, .over1 = nocOver1, .over3 = nocOver3,
+  p.all = {.count = count,
+           .missing = missing,
+           .truthMissing = truthMissing,
+           .over05 = over05,
+           .over1 = over1,
+           .over3 = over3,
+           .max = std::bit_cast<double>(maxBits)};
+  p.noc = {.count = nocCount,
+           .missing = nocMissing,
+           .truthMissing = nocTruthMissing,
+           .over05 = nocOver05,
+           .over1 = nocOver1,
+           .over3 = nocOver3,
            .max = std::bit_cast<double>(nocMaxBits)};
   p.all.lowestPositiveBits =
       lowestPositiveBelow == ~uint64_t(0) ? lowestPositiveBelow : lowestPositiveBelow + 1;
@@ -296,47 +304,47 @@ template <bool kAngle>
 struct RowBuffers {
   std::vector<double> epeAll, epeNoc, angleAll, angleNoc;
   explicit RowBuffers(size_t width)
-      : epeAll(width), epeNoc(width),
-        angleAll((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0), angleNoc(width) {}
-  RowTerms terms() {
-    return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()};
-  }
+      : epeAll(width),
+        epeNoc(width),
+        angleAll((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0),
+        angleNoc(width) {}
+  RowTerms terms() { return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()}; }
 };
 
 /// The whole pass: every row's classes and, per comparison, its partial sums and EPEs.
 void passOverRows(std::span<const FlowComparison> comparisons, std::span<const float> baseDepth,
                   std::span<const uint8_t> mask, MetricsScratch& s) {
   const FlowField& frame = *comparisons[0].reference;
-  const size_t width = size_t(frame.width), pixels = frame.pixelCount(),
-               count = comparisons.size();
+  const size_t width = size_t(frame.width), pixels = frame.pixelCount(), count = comparisons.size();
   const VectorIsa isa = activeVectorIsa();
   const AcosDegreesFunction acosDegrees = acosDegreesFunction(isa);
-  tbb::parallel_for(tbb::blocked_range<int>(0, frame.height), [&](const tbb::blocked_range<int>& r) {
-    RowBuffers buf(width);
-    const RowTerms t = buf.terms();
-    const auto row = [&](int j) __attribute__((always_inline)) {
-      const size_t begin = size_t(j) * width;
-      uint8_t* setCode = s.setCode.data() + begin;
-      s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, setCode);
-      for (size_t c = 0; c < count; ++c) {
-        const FlowComparison& cmp = comparisons[c];
-        const RowFlows f{cmp.reference->u.data() + begin, cmp.reference->v.data() + begin,
-                         cmp.estimate->u.data() + begin, cmp.estimate->v.data() + begin};
-        detail::ComparisonPartial p;
-        rowErrors(f, setCode, width, s.epe.data() + c * pixels + begin, t, p);
-        if (cmp.angle) {
-          acosDegrees(t.angleAll, buf.angleAll.size());
-          nocAngles(setCode, width, t);
-          sumRow<true>(t, width, p);
-        } else {
-          sumRow<false>(t, width, p);
-        }
-        if (p.all.over3 > 0) flRow(f, setCode, t, width, p);
-        s.rows[size_t(j) * count + c] = p;
-      }
-    };
-    detail::rowsWith(isa, row, r.begin(), r.end());
-  });
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, frame.height), [&](const tbb::blocked_range<int>& r) {
+        RowBuffers buf(width);
+        const RowTerms t = buf.terms();
+        const auto row = [&](int j) __attribute__((always_inline)) {
+          const size_t begin = size_t(j) * width;
+          uint8_t* setCode = s.setCode.data() + begin;
+          s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, setCode);
+          for (size_t c = 0; c < count; ++c) {
+            const FlowComparison& cmp = comparisons[c];
+            const RowFlows f{cmp.reference->u.data() + begin, cmp.reference->v.data() + begin,
+                             cmp.estimate->u.data() + begin, cmp.estimate->v.data() + begin};
+            detail::ComparisonPartial p;
+            rowErrors(f, setCode, width, s.epe.data() + c * pixels + begin, t, p);
+            if (cmp.angle) {
+              acosDegrees(t.angleAll, buf.angleAll.size());
+              nocAngles(setCode, width, t);
+              sumRow<true>(t, width, p);
+            } else {
+              sumRow<false>(t, width, p);
+            }
+            if (p.all.over3 > 0) flRow(f, setCode, t, width, p);
+            s.rows[size_t(j) * count + c] = p;
+          }
+        };
+        detail::rowsWith(isa, row, r.begin(), r.end());
+      });
 }
 
 void accumulate(MaskCounts& total, const MaskCounts& row) {
@@ -475,9 +483,12 @@ class PercentileSelector {
  public:
   PercentileSelector(std::span<const FlowComparison> comparisons, std::span<FrameMetrics> out,
                      MetricsScratch& s)
-      : s_(s), count_(comparisons.size()), width_(size_t(comparisons[0].reference->width)),
+      : s_(s),
+        count_(comparisons.size()),
+        width_(size_t(comparisons[0].reference->width)),
         height_(size_t(comparisons[0].reference->height)),
-        pixels_(comparisons[0].reference->pixelCount()), selections_(count_) {
+        pixels_(comparisons[0].reference->pixelCount()),
+        selections_(count_) {
     for (size_t c = 0; c < count_; ++c) {
       if (!comparisons[c].percentiles || out[c].all.count == 0) continue;
       selections_[c].stats[0] = &out[c].all;

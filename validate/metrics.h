@@ -80,13 +80,13 @@ struct RowClasses {
 
 /// Reusable buffers so that repeated calls at one resolution do not allocate.
 struct MetricsScratch {
-  std::vector<double> epe;         ///< per comparison and pixel; NaN where the pixel is not counted
-  std::vector<uint8_t> setCode;    ///< per pixel: outside, `all` only, `all` and `noc`
+  std::vector<double> epe;       ///< per comparison and pixel; NaN where the pixel is not counted
+  std::vector<uint8_t> setCode;  ///< per pixel: outside, `all` only, `all` and `noc`
   std::vector<detail::ComparisonPartial> rows;  ///< per row and comparison (row-major)
   std::vector<detail::RowClasses> rowClasses;   ///< per row
   std::vector<uint64_t> lowestPositiveBits;     ///< per comparison: the percentiles' bin range
-  std::vector<uint32_t> histograms;  ///< per comparison, pixel chunk and set
-  std::vector<uint8_t> binTargets;   ///< per comparison, set and bin: 1 + the rank gathered there
+  std::vector<uint32_t> histograms;             ///< per comparison, pixel chunk and set
+  std::vector<uint8_t> binTargets;  ///< per comparison, set and bin: 1 + the rank gathered there
   std::vector<std::vector<double>> candidates;  ///< the values of the bins holding the ranks
 };
 

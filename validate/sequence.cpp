@@ -198,8 +198,11 @@ class SequenceRunner {
       ScopedPhase phase(options_.profile, "metrics");
       // The five comparisons in one pass over the pixels (docs/design.md §4, §7), all on the
       // ground truth's mask (the depth-image warp carries no visibility); one reused scratch.
-      const FlowComparison comparisons[] = {{&gt_, &di_}, {&di_, &lf_}, {&gt_, &lf_},
-                                            {&gt_, &diIncremental_}, {&gt_, &lfIncremental_}};
+      const FlowComparison comparisons[] = {{&gt_, &di_},
+                                            {&di_, &lf_},
+                                            {&gt_, &lf_},
+                                            {&gt_, &diIncremental_},
+                                            {&gt_, &lfIncremental_}};
       static_assert(kSmallRotation == 0 && kLinearization == 1 && kTotal == 2 &&
                     kDiIncremental == 3 && kLfIncremental == 4);
       compareFlowsBatch(comparisons, depth, gt_.mask,

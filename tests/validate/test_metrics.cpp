@@ -699,7 +699,8 @@ TEST(MetricsAngle, OnlyTheAngleDependsOnTheVectorIsa) {
       EXPECT_NEAR(sse2[c].all.aaeDeg, wide[c].all.aaeDeg, kAaeTolDeg) << vectorIsaName(isa);
   }
   if (vectorIsaAvailable(VectorIsa::Avx512))
-    EXPECT_TRUE(sameBits(flattenAll(withIsa(VectorIsa::Avx2)), flattenAll(withIsa(VectorIsa::Avx512))));
+    EXPECT_TRUE(
+        sameBits(flattenAll(withIsa(VectorIsa::Avx2)), flattenAll(withIsa(VectorIsa::Avx512))));
 }
 
 }  // namespace
