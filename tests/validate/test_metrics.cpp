@@ -695,12 +695,14 @@ TEST(MetricsAngle, OnlyTheAngleDependsOnTheVectorIsa) {
     if (!vectorIsaAvailable(isa)) continue;
     const std::vector<FrameMetrics> wide = withIsa(isa);
     EXPECT_TRUE(sameBits(withoutAngle(sse2), withoutAngle(wide))) << vectorIsaName(isa);
-    for (size_t c = 0; c < wide.size(); ++c)
+    for (size_t c = 0; c < wide.size(); ++c) {
       EXPECT_NEAR(sse2[c].all.aaeDeg, wide[c].all.aaeDeg, kAaeTolDeg) << vectorIsaName(isa);
+    }
   }
-  if (vectorIsaAvailable(VectorIsa::Avx512))
+  if (vectorIsaAvailable(VectorIsa::Avx512)) {
     EXPECT_TRUE(
         sameBits(flattenAll(withIsa(VectorIsa::Avx2)), flattenAll(withIsa(VectorIsa::Avx512))));
+  }
 }
 
 }  // namespace
