@@ -124,6 +124,8 @@ std::vector<TreeInstance> placeTrees(const ForestDesc& d, const Heightfield& t) 
       const double slopeTan = std::sqrt(std::max(0.0, 1.0 - n.z * n.z)) / n.z;
       tree.base = {x, y, t.heightAt(x, y) - 0.1 - 0.04 * tree.heightM * slopeTan};
       tree.yawRad = 2.0 * std::numbers::pi * yaw;
+      tree.cosYaw = std::cos(tree.yawRad);
+      tree.sinYaw = std::sin(tree.yawRad);
       tree.prototype = std::min(uint32_t(kind * prototypeCount), prototypeCount - 1);
       tree.tint = float(2.0 * tint - 1.0);
       rows[cy].push_back(tree);
@@ -135,7 +137,7 @@ std::vector<TreeInstance> placeTrees(const ForestDesc& d, const Heightfield& t) 
 }
 
 glm::dmat4 treeWorldFromObject(const TreeInstance& tree) {
-  const double c = std::cos(tree.yawRad) * tree.heightM, s = std::sin(tree.yawRad) * tree.heightM;
+  const double c = tree.cosYaw * tree.heightM, s = tree.sinYaw * tree.heightM;
   glm::dmat4 m(1.0);  // column-major: m[col][row]
   m[0] = {c, s, 0, 0};
   m[1] = {-s, c, 0, 0};

@@ -18,6 +18,9 @@ struct TreeInstance {
   glm::dvec3 base{0.0};
   double heightM = 0;
   double yawRad = 0;
+  /// cos and sin of yawRad, computed once when the tree is planted: the instance transform
+  /// and the renderer's normal rotation (one per tree hit) both use them.
+  double cosYaw = 1, sinYaw = 0;
   uint32_t prototype = 0;
   float tint = 0;  ///< per-tree colour variation in [-1, 1]
 };

@@ -212,8 +212,7 @@ struct TileRenderer {
       // Embree returns Ng in the instanced prototype's object space; the instance transform is
       // a yaw and a uniform scale, so the normal turns by the yaw only.
       const TreeInstance& tree = scene.trees()[id - scene.firstTreeGeomId()];
-      const double c = std::cos(tree.yawRad), s = std::sin(tree.yawRad);
-      n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
+      n = {tree.cosYaw * n.x - tree.sinYaw * n.y, tree.sinYaw * n.x + tree.cosYaw * n.y, n.z};
       p.kind = rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
       p.tint = tree.tint;
     }
@@ -254,7 +253,9 @@ struct TileRenderer {
     // trees; observed on the default scene, see docs/raytrace-notes.md).
     RTCIntersectContext shadowContext;
     rtcInitIntersectContext(&shadowContext);
-    rtcOccluded16(shadowValid, scene.handle(), &shadowContext, &shadow);
+    bool anyShadowRay = false;
+    for (int k = 0; k < kPacketSize; ++k) anyShadowRay |= shadowValid[k] != 0;
+    if (anyShadowRay) rtcOccluded16(shadowValid, scene.handle(), &shadowContext, &shadow);
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
       const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
@@ -286,12 +287,9 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
                 Frame& frame) {
   const PrimaryRays rays(camera);
   frame.resize(rays.width, rays.height, !options.depthOnly);
-  const Heightfield& hf = scene.heightfield();
-  std::optional<Shader> shader;
-  if (!options.depthOnly)
-    shader.emplace(scene.desc().shading, scene.seed(), hf.minHeight(), hf.maxHeight());
+  const Shader* shader = options.depthOnly ? nullptr : &scene.shader();
   AtomicFallbackCounts fallback;
-  const TileRenderer tiles{scene, rays, options, shader ? &*shader : nullptr, frame, fallback};
+  const TileRenderer tiles{scene, rays, options, shader, frame, fallback};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is

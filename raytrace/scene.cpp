@@ -12,6 +12,7 @@
 #include <warpcheck/raytrace/heightfield.h>
 #include <warpcheck/raytrace/heightfield_tracer.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/shading.h>
 
 namespace warpcheck {
 
@@ -44,6 +45,7 @@ struct Scene::Impl {
   Heightfield heightfield;
   std::optional<HeightfieldTracer> tracer;  // refers to `heightfield`, which Impl pins
   std::vector<TreeInstance> trees;
+  std::optional<Shader> shader;
   // Declared before the scenes: members are destroyed in reverse order and the scenes must be
   // released before their device.
   EmbreeDevice device;
@@ -51,7 +53,7 @@ struct Scene::Impl {
   EmbreeScene top;
   unsigned terrainGeomId = 0, firstTreeGeomId = 0;
   size_t terrainTriangles = 0, terrainBytes = 0, embreeBytes = 0, embreePeakBytes = 0;
-  double buildSeconds = 0, generateSeconds = 0;
+  double buildSeconds = 0, generateSeconds = 0, shadingSeconds = 0;
 
   void addTerrain();
   void addForest();
@@ -185,6 +187,10 @@ Scene::Scene(SceneDesc desc, const SceneBuildOptions& options) : impl_(std::make
   if (s.desc.forest) s.trees = placeTrees(*s.desc.forest, s.heightfield);
   s.generateSeconds = secondsSince(generateStart);
 
+  const auto shadingStart = std::chrono::steady_clock::now();
+  s.shader.emplace(s.desc.shading, s.desc.seed(), s.heightfield);
+  s.shadingSeconds = secondsSince(shadingStart);
+
   const auto buildStart = std::chrono::steady_clock::now();
   s.top = s.newScene();
   s.addTerrain();
@@ -211,6 +217,8 @@ size_t Scene::terrainTriangleCount() const { return impl_->terrainTriangles; }
 size_t Scene::terrainGeometryBytes() const { return impl_->terrainBytes; }
 double Scene::buildSeconds() const { return impl_->buildSeconds; }
 double Scene::generateSeconds() const { return impl_->generateSeconds; }
+const Shader& Scene::shader() const { return *impl_->shader; }
+double Scene::shadingSeconds() const { return impl_->shadingSeconds; }
 size_t Scene::embreeBytes() const { return impl_->embreeBytes; }
 size_t Scene::embreePeakBytes() const { return impl_->embreePeakBytes; }
 unsigned Scene::terrainGeomId() const { return impl_->terrainGeomId; }

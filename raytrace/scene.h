@@ -14,6 +14,7 @@ namespace warpcheck {
 
 class Heightfield;
 class HeightfieldTracer;
+class Shader;
 struct TreeInstance;
 
 /// How the Embree scene is built and traced. The defaults are the watertight ground truth;
@@ -53,6 +54,10 @@ class Scene {
 
   /// Seconds spent generating the heightfield (noise or image decoding) and planting trees.
   double generateSeconds() const;
+  /// The scene's shader, with the terrain albedo precomputed per grid vertex at build.
+  const Shader& shader() const;
+  /// Seconds spent precomputing the shader's vertex albedo (part of neither time above).
+  double shadingSeconds() const;
   /// Bytes Embree holds for the whole scene after commit (geometry buffers and BVHs), from
   /// the device's memory monitor.
   size_t embreeBytes() const;

@@ -2,12 +2,21 @@
 /// Shading for ground-truth frames that warps can be judged on (textured, never flat): albedo
 /// from height and slope with procedural detail noise, coloured trees, one sun (Lambert, with
 /// ray-traced shadows decided by the renderer), sky fill light and a sky gradient.
+///
+/// What the image metrics need (docs/raytrace-notes.md "Shading"): a view-independent
+/// (Lambertian) radiance that is a deterministic function of the surface point, textured at
+/// every scale down to a few pixels. Within that, the look is chosen for speed: the terrain's
+/// low-frequency albedo is precomputed per grid vertex when the scene is built and
+/// interpolated at a hit, which adds only one fine value-noise lookup.
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <vector>
 
 #include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
+
+class Heightfield;
 
 enum class SurfaceKind { Terrain, Trunk, Foliage };
 
@@ -21,12 +30,38 @@ struct SurfacePoint {
 
 class Shader {
  public:
-  /// `minHeight`, `maxHeight`: terrain height range, for the height-dependent albedo.
-  Shader(const ShadingDesc& desc, uint64_t seed, double minHeight, double maxHeight);
+  /// Precomputes the terrain's low-frequency albedo at every vertex of `terrain` (parallel
+  /// over rows; every vertex depends only on its own inputs, so the result is identical for
+  /// any thread count). The shader keeps no reference to `terrain`.
+  Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain);
 
   /// Unit world direction towards the sun (azimuth clockwise from north, elevation up).
   glm::dvec3 sunDirection() const { return sun_; }
-  /// Linear albedo of a surface point.
+
+  /// The low-frequency terrain albedo evaluated directly at a point of height z whose upward
+  /// unit normal is `up`: meadow to dry grass with height, soil patches, rock on slopes, times
+  /// the coarse detail octaves. This is the function sampled at the grid vertices.
+  glm::dvec3 terrainBaseAlbedo(double x, double y, double z, const glm::dvec3& up) const;
+  /// The precomputed base albedo of vertex (ix, iy): terrainBaseAlbedo at the vertex with the
+  /// vertex normal from central differences of the heights.
+  glm::vec3 vertexAlbedo(int ix, int iy) const {
+    return vertexAlbedo_[size_t(iy) * size_t(cols_) + size_t(ix)];
+  }
+  /// Bilinear interpolation of the vertex albedo over the grid cell containing (x, y)
+  /// (clamped to the grid): continuous across cell edges, exact at vertices.
+  glm::dvec3 interpolatedBaseAlbedo(double x, double y) const;
+  /// Per-hit detail factor 1 + strength x fine value noise at detail_scale_m, the only noise
+  /// evaluated per hit: it carries the texture below the grid spacing.
+  double fineDetail(double x, double y) const;
+  /// Value noise in [-1, 1] with unit feature size (quintic fade like valueNoise) over a
+  /// seeded lattice table that repeats every kFineLatticeSide units: four table reads instead
+  /// of four hashes, and the repeat (512 m at the default 2 m scale) is hidden under the
+  /// coarse octaves and soil patches, which do not repeat.
+  double fineNoise(double x, double y) const;
+  static constexpr int kFineLatticeSide = 256;
+
+  /// Linear albedo of a surface point: interpolated base x fine detail on the terrain; trunks
+  /// brown, foliage dark green with the tree's tint, both x fine detail.
   glm::dvec3 albedo(const SurfacePoint& p) const;
   /// Linear radiance leaving a surface: albedo x (sun x max(0, n.l) x lit + ambient x sky
   /// visibility approximated by (1 + n.z) / 2).
@@ -34,11 +69,20 @@ class Shader {
   /// Sky radiance along a world direction (gradient from horizon to zenith, a sun glow).
   glm::dvec3 sky(const glm::dvec3& direction) const;
 
+  /// Bytes of the precomputed vertex albedo and fine-noise lattice.
+  size_t bytes() const {
+    return vertexAlbedo_.size() * sizeof(glm::vec3) + fineLattice_.size() * sizeof(float);
+  }
+
  private:
   ShadingDesc desc_;
   uint64_t seed_;
   double minHeight_, heightRange_;
   glm::dvec3 sun_;
+  int cols_ = 0, rows_ = 0;
+  double cellM_ = 1;
+  std::vector<glm::vec3> vertexAlbedo_;  // row-major, south row first, like the heights
+  std::vector<float> fineLattice_;       // kFineLatticeSide^2 lattice values in [-1, 1]
 };
 
 }  // namespace warpcheck
