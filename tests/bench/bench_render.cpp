@@ -4,7 +4,10 @@
 //    camera, packets and TBB tiling that writes nothing but depth (goal: depth-only >= 0.9x);
 //  - the terrain geometry choice: grid vs triangles vs quads on the hills terrain alone —
 //    build seconds, Embree bytes per triangle and depth-only rays/s;
-//  - scene build time and peak RSS (getrusage ru_maxrss) as counters;
+//  - shaded vs depth-only render of the same view in one loop (BM_ShadedVsDepthOnly: the
+//    ratio, and the split into shading and shadow rays);
+//  - scene build time (Embree, generation, shading's vertex albedo) and peak RSS (getrusage
+//    ru_maxrss) as counters;
 //  - watertightness: the bare loop and depth-only render without robust mode and
 //    exact fallback ("plain"); the exact heightfield traversal's cost per ray over every
 //    primary ray of the benchmark view (= per re-traced ray) and over its box misses, and the
@@ -14,14 +17,18 @@
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
 #include <sys/resource.h>
+#include <tbb/global_control.h>
+#include <time.h>
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 #include <xmmintrin.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +38,7 @@
 #include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/raytrace/scene.h>
 #include <warpcheck/raytrace/scene_desc.h>
+#include <warpcheck/raytrace/shading.h>
 
 namespace warpcheck {
 namespace {
@@ -248,13 +256,64 @@ void BM_RenderFull(benchmark::State& state) {
   setRayCounters(state, camera);
 }
 
+// Seconds of CPU time of the calling thread: with one TBB thread the whole render runs on it,
+// so this is the render's work, unaffected by other processes sharing the machine.
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Shading's cost against the depth-only render of the same view, measured in one loop so the
+// three variants see the same machine load: each iteration renders depth-only, shaded without
+// shadow rays and fully shaded (reused frames, like renderInto in the paper run). Arguments:
+// width, height, TBB threads (0 = all). Counters: per-variant wall milliseconds (mean over the
+// iterations), the ratio full / depth-only (goal <= 2), shading_ms = unshadowed - depth-only,
+// shadow_ms = full - unshadowed; with one thread also the same from the thread's CPU time.
+void BM_ShadedVsDepthOnly(benchmark::State& state) {
+  const Scene& scene = hillsScene("full");
+  const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
+  const int threads = int(state.range(2));
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  const RenderOptions variants[] = {{.depthOnly = true}, {.shadows = false}, {}};
+  Frame frames[3];
+  // One untimed render each first: a new frame's page faults (66 MB at 1080p) are no part of
+  // a renderer's cost, and a few timed iterations would otherwise carry them.
+  for (int v = 0; v < 3; ++v) renderInto(scene, camera, variants[v], frames[v]);
+  double wall[3] = {0, 0, 0}, cpu[3] = {0, 0, 0};
+  for (auto _ : state) {
+    for (int v = 0; v < 3; ++v) {
+      const double cpuStart = threadCpuSeconds();
+      const auto start = std::chrono::steady_clock::now();
+      renderInto(scene, camera, variants[v], frames[v]);
+      benchmark::DoNotOptimize(frames[v].depth.data());
+      wall[v] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      cpu[v] += threadCpuSeconds() - cpuStart;
+    }
+  }
+  auto report = [&](const std::string& prefix, const double (&seconds)[3]) {
+    const double ms = 1e3 / double(state.iterations());
+    const double depth = seconds[0] * ms, unshadowed = seconds[1] * ms, full = seconds[2] * ms;
+    state.counters[prefix + "depth_ms"] = depth;
+    state.counters[prefix + "full_ms"] = full;
+    state.counters[prefix + "shading_ms"] = unshadowed - depth;
+    state.counters[prefix + "shadow_ms"] = full - unshadowed;
+    state.counters[prefix + "full_per_depth"] = full / depth;
+  };
+  report("", wall);
+  if (threads == 1) report("cpu_", cpu);
+}
+
 // Builds the default scene from its file (noise, trees, Embree commit) once per iteration.
 void BM_SceneBuild(benchmark::State& state) {
-  double build = 0, generate = 0, bytes = 0, peakBytes = 0, trees = 0;
+  double build = 0, generate = 0, shading = 0, bytes = 0, peakBytes = 0, shaderBytes = 0, trees = 0;
   for (auto _ : state) {
     const Scene scene = Scene::load(kHills);
     build += scene.buildSeconds();
     generate += scene.generateSeconds();
+    shading += scene.shadingSeconds();
+    shaderBytes = double(scene.shader().bytes());
     bytes = double(scene.embreeBytes());
     peakBytes = double(scene.embreePeakBytes());
     trees = double(scene.trees().size());
@@ -262,6 +321,8 @@ void BM_SceneBuild(benchmark::State& state) {
   const double n = double(state.iterations());
   state.counters["build_s"] = build / n;
   state.counters["generate_s"] = generate / n;
+  state.counters["shading_s"] = shading / n;
+  state.counters["shader_MB"] = shaderBytes / 1e6;
   state.counters["embree_MB"] = bytes / 1e6;
   state.counters["embree_peak_MB"] = peakBytes / 1e6;
   state.counters["trees"] = trees;
@@ -299,6 +360,12 @@ BENCHMARK_CAPTURE(BM_ExactTraversal, box_misses, false)->Args({320, 240})->UseRe
 BENCHMARK(BM_FallbackSideTest)->Args({320, 240})->UseRealTime();
 BENCHMARK_CAPTURE(BM_ExactTraversal, all_rays, true)->Args({320, 240})->UseRealTime();
 BENCHMARK(BM_RenderFull)->Apply(resolutions);
+BENCHMARK(BM_ShadedVsDepthOnly)
+    ->ArgsProduct({{320}, {240}, {0, 1}})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_CAPTURE(BM_TerrainGeometry, grid, std::string("grid"))
     ->Unit(benchmark::kMillisecond)
