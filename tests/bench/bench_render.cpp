@@ -165,6 +165,7 @@ void BM_RenderDepthOnly(benchmark::State& state, const std::string& variant) {
   const Scene& scene = hillsScene(variant);
   const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
   Frame frame;  // reused, like the bare loop's depth buffer (renderInto)
+  renderInto(scene, camera, {.depthOnly = true}, frame);  // untimed: the frame's page faults
   for (auto _ : state) {
     renderInto(scene, camera, {.depthOnly = true}, frame);
     benchmark::DoNotOptimize(frame.depth.data());
@@ -249,6 +250,7 @@ void BM_RenderFull(benchmark::State& state) {
   const Scene& scene = hillsScene("full");
   const Camera camera = helicopter(scene, int(state.range(0)), int(state.range(1)));
   Frame frame;
+  renderInto(scene, camera, {}, frame);  // untimed: the frame's page faults
   for (auto _ : state) {
     renderInto(scene, camera, {}, frame);
     benchmark::DoNotOptimize(frame.rgb.data());
