@@ -171,6 +171,8 @@ struct TileRenderer {
   const Shader* shader;  // null for depth-only
   Frame& frame;
   AtomicFallbackCounts& fallback;
+  std::span<const TreeInstance> trees;  // scene.trees(), looked up once per frame
+  unsigned firstTreeGeomId;
 
   void renderTile(int tx, int ty) const {
     FlushDenormalsScope ftz;
@@ -202,23 +204,27 @@ struct TileRenderer {
     if (shader) shadePacket(rh, valid, px, py);
   }
 
+  // The shading inputs of hit lane k: world position, unit normal facing the viewer and, for
+  // trees, the part hit and the tree's tint. The normal is normalised in float: Embree's Ng
+  // and Frame::normal are float.
   SurfacePoint surfaceAt(const RTCRayHit16& rh, int k) const {
     SurfacePoint p;
-    const glm::dvec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-    p.position = glm::dvec3(rays.origin) + double(rh.ray.tfar[k]) * d;
-    glm::dvec3 n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
-    const uint32_t id = frameGeomId(rh.hit, k);
-    if (scene.isTree(id)) {
+    const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+    p.position = glm::dvec3(rays.origin) + double(rh.ray.tfar[k]) * glm::dvec3(d);
+    glm::vec3 n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+    const uint32_t instance = rh.hit.instID[0][k];
+    if (instance != RTC_INVALID_GEOMETRY_ID) {  // trees are the scene's only instances
       // Embree returns Ng in the instanced prototype's object space; the instance transform is
       // a yaw and a uniform scale, so the normal turns by the yaw only.
-      const TreeInstance& tree = scene.trees()[id - scene.firstTreeGeomId()];
-      n = {tree.cosYaw * n.x - tree.sinYaw * n.y, tree.sinYaw * n.x + tree.cosYaw * n.y, n.z};
+      const TreeInstance& tree = trees[instance - firstTreeGeomId];
+      const auto c = float(tree.cosYaw), s = float(tree.sinYaw);
+      n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
       p.kind = rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
       p.tint = tree.tint;
     }
-    n = glm::normalize(n);
+    n *= 1.0f / std::sqrt(glm::dot(n, n));
     if (glm::dot(n, d) > 0) n = -n;  // face the viewer
-    p.normal = n;
+    p.normal = glm::dvec3(n);
     return p;
   }
 
@@ -289,7 +295,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   frame.resize(rays.width, rays.height, !options.depthOnly);
   const Shader* shader = options.depthOnly ? nullptr : &scene.shader();
   AtomicFallbackCounts fallback;
-  const TileRenderer tiles{scene, rays, options, shader, frame, fallback};
+  const TileRenderer tiles{scene,    rays,          options, shader, frame,
+                          fallback, scene.trees(), scene.firstTreeGeomId()};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is
