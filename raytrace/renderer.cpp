@@ -295,8 +295,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   frame.resize(rays.width, rays.height, !options.depthOnly);
   const Shader* shader = options.depthOnly ? nullptr : &scene.shader();
   AtomicFallbackCounts fallback;
-  const TileRenderer tiles{scene,    rays,          options, shader, frame,
-                          fallback, scene.trees(), scene.firstTreeGeomId()};
+  const TileRenderer tiles{scene, rays,     options,       shader,
+                           frame, fallback, scene.trees(), scene.firstTreeGeomId()};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is

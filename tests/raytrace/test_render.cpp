@@ -311,6 +311,52 @@ TEST_F(HillsRender, FramesAreTexturedWithTreesAndSky) {
   EXPECT_GT(treeGreen, treeRed);
 }
 
+// Mean luminance contrast between terrain pixels `step` apart in a row, relative to the mean
+// luminance: the texture the image metrics judge warps on at that scale.
+double terrainContrast(const Frame& frame, const Scene& scene, int step) {
+  double sumDiff = 0, sumLum = 0;
+  auto luminance = [&](size_t p) {
+    const float* c = &frame.rgb[3 * p];
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+  };
+  for (int j = 0; j < frame.height; ++j) {
+    for (int i = 0; i + step < frame.width; ++i) {
+      const size_t p = size_t(j) * frame.width + i;
+      if (frame.geomId[p] != scene.terrainGeomId() || frame.geomId[p + step] != frame.geomId[p])
+        continue;
+      sumDiff += std::abs(luminance(p + step) - luminance(p));
+      sumLum += luminance(p);
+    }
+  }
+  return sumDiff / sumLum;
+}
+
+// Texture at every scale down to a pixel, near and far (docs/raytrace-notes.md "Shading"): on
+// the default view (terrain 60 m to km away) and looking down steeply from 30 m (ground
+// 30-60 m away, a pixel 10-20 cm wide, so the 2 m fine detail spans ~15 pixels), the contrast
+// between terrain pixels 1, 2, 4 and 8 apart grows with the distance, and between neighbours
+// it is above a bound that the same scene without detail texture (detail_strength 0: only
+// the palette and the slope shading) stays well below: measured 0.053 vs 0.0095 on the
+// default view, 0.010 vs 0.00075 on the steep one.
+TEST_F(HillsRender, TerrainIsTexturedAtEveryScaleNearAndFar) {
+  Camera steep = helicopter(320, 240, 40.0);
+  const glm::dvec3 above(3000, 3000, scene_->terrainHeight(3000, 3000) + 30.0);
+  steep.worldFromCamera = poseFromHeadingPitchRoll(above, 40.0, -60.0, 0.0);
+  const Camera views[] = {helicopter(320, 240, 40.0), steep};
+  const double minNeighbourContrast[] = {0.03, 0.005};
+  for (int v = 0; v < 2; ++v) {
+    const Frame frame = render(*scene_, views[v]);
+    double previous = 0;
+    for (const int step : {1, 2, 4, 8}) {
+      const double contrast = terrainContrast(frame, *scene_, step);
+      RecordProperty("contrast_view" + std::to_string(v) + "_step" + std::to_string(step),
+                     std::to_string(contrast));
+      EXPECT_GT(contrast, step == 1 ? minNeighbourContrast[v] : previous) << v << ", " << step;
+      previous = contrast;
+    }
+  }
+}
+
 // Depth-only and full renders trace the same primary rays.
 TEST_F(HillsRender, DepthOnlyMatchesFullRenderDepth) {
   const Camera camera = helicopter(96, 64, 200.0);

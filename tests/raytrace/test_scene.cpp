@@ -209,6 +209,9 @@ TEST(Scene, SameSeedSameSceneDifferentSeedDiffers) {
     EXPECT_EQ(ta.base, tb.base);
     EXPECT_EQ(ta.heightM, tb.heightM);
     EXPECT_EQ(ta.yawRad, tb.yawRad);
+    // The precomputed rotation is the yaw's (instance transform and shading normals use it).
+    EXPECT_EQ(ta.cosYaw, std::cos(ta.yawRad));
+    EXPECT_EQ(ta.sinYaw, std::sin(ta.yawRad));
     EXPECT_EQ(ta.prototype, tb.prototype);
   }
   EXPECT_NE(0, std::memcmp(a.heightfield().heights().data(), c.heightfield().heights().data(),
