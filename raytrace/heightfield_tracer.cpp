@@ -390,8 +390,10 @@ HeightfieldTracer::Fan HeightfieldTracer::fanFrom(const glm::dvec3& origin) cons
 int HeightfieldTracer::sideNearFan(const Fan& fan, const glm::dvec3& d, double t) const {
   // Between the origin and p = origin + t d the surface rises or falls by at most
   // slopeBound_ |t d_xy|, and p by |t d_z|: if the origin clears the surface by more than that
-  // plus twice sideOf's rounding band, sideOf(p) would return the origin's side.
-  const double drift = std::abs(t) * (std::abs(d.z) + slopeBound_ * std::hypot(d.x, d.y));
+  // plus twice sideOf's rounding band, sideOf(p) would return the origin's side. (|x| + |y|
+  // bounds the horizontal length from above, at a fraction of hypot's cost.)
+  const double drift =
+      std::abs(t) * (std::abs(d.z) + slopeBound_ * (std::abs(d.x) + std::abs(d.y)));
   const double pz = fan.origin.z + t * d.z;
   const double band = 2e-9 * (1.0 + std::abs(pz)) + 1e-12 * (1.0 + std::abs(fan.origin.z));
   if (fan.above - drift > band) return 1;
@@ -402,7 +404,7 @@ int HeightfieldTracer::sideNearFan(const Fan& fan, const glm::dvec3& d, double t
 bool HeightfieldTracer::mayChangeSide(const Fan& fan, const glm::dvec3& direction, double tNear,
                                       double tFar) const {
   if (risesOutThroughTop(fan.origin, direction, tNear, tFar))
-    return mayChangeSide(fan.origin, direction, tNear, tFar);
+    return !(fan.above > 1e-9 * (1.0 + std::abs(fan.origin.z)));  // as mayChangeSide's
   const Interval span = clipToBounds(fan.origin, direction, tNear, tFar);
   if (!(span.begin <= span.end)) return false;
   return sidesDiffer(fan.origin, direction, span, sideNearFan(fan, direction, span.begin));

@@ -68,8 +68,11 @@ void setTerrainHit(RTCRayHit16& rh, int k, const TerrainHit& hit, unsigned terra
 // non-finite distance, over (tnear, tFar] is re-traced by the scene's HeightfieldTracer on
 // the very same float ray. Lanes Embree hit are left alone, so no hit pixel changes.
 // Bit k of `hitLanes` is set for each lane the fallback turned into a hit.
+// `fan`, if given, is the tracer's fan of the packet's common origin (HeightfieldTracer::fanFrom):
+// the origin's side is then not looked up again for every ray.
 ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPacketSize],
-                                         RTCRayHit16& rh, float tFar, uint32_t& hitLanes) {
+                                         RTCRayHit16& rh, float tFar, uint32_t& hitLanes,
+                                         const HeightfieldTracer::Fan* fan = nullptr) {
   hitLanes = 0;
   ExactFallbackCounts counts;
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
@@ -84,8 +87,9 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
     const double tNear = rh.ray.tnear[k];
     // A plain miss is re-traced if the ray must have crossed the surface (an odd number of
     // times); a hit at a non-finite distance whenever it may hit at all.
-    if (plainMiss ? !tracer->mayChangeSide(o, d, tNear, tFar) : !tracer->mayHit(o, d, tNear, tFar))
-      continue;
+    const bool mayChange =
+        fan ? tracer->mayChangeSide(*fan, d, tNear, tFar) : tracer->mayChangeSide(o, d, tNear, tFar);
+    if (plainMiss ? !mayChange : !tracer->mayHit(o, d, tNear, tFar)) continue;
     ++counts.traced;
     const TerrainHit hit = tracer->intersect(o, d, tNear, tFar);
     if (!hit.hit()) continue;
@@ -173,6 +177,7 @@ struct TileRenderer {
   AtomicFallbackCounts& fallback;
   std::span<const TreeInstance> trees;  // scene.trees(), looked up once per frame
   unsigned firstTreeGeomId;
+  const HeightfieldTracer::Fan* cameraFan;  // of the float camera position; null without tracer
 
   void renderTile(int tx, int ty) const {
     FlushDenormalsScope ftz;
@@ -192,7 +197,7 @@ struct TileRenderer {
     rays.fill(rh, valid, px, py);
     rtcIntersect16(valid, scene.handle(), &context, &rh);
     uint32_t fallbackLanes = 0;
-    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes));
+    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes, cameraFan));
     // Every pixel is written, hit or miss, so a reused frame needs no clearing (renderInto).
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
@@ -230,38 +235,30 @@ struct TileRenderer {
 
   void shadePacket(const RTCRayHit16& rh, const int valid[kPacketSize], int px, int py) const {
     SurfacePoint points[kPacketSize];
-    alignas(64) RTCRay16 shadow;
+    alignas(64) RTCRayHit16 shadow;
     alignas(64) int shadowValid[kPacketSize];
     const glm::dvec3 sun = shader->sunDirection();
+    bool anyShadowRay = false;
     for (int k = 0; k < kPacketSize; ++k) {
       const bool hit = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
       if (hit) points[k] = surfaceAt(rh, k);
       shadowValid[k] = hit && options.shadows && glm::dot(points[k].normal, sun) > 0 ? -1 : 0;
+      anyShadowRay |= shadowValid[k] != 0;
       // Start the shadow ray a little off the surface: float hit points lie within about
       // 1e-7 x distance of it, so the offset grows with the distance.
       const glm::vec3 o(points[k].position +
                         points[k].normal * (0.02 + 1e-5 * double(rh.ray.tfar[k])));
-      shadow.org_x[k] = hit ? o.x : 0.0f;
-      shadow.org_y[k] = hit ? o.y : 0.0f;
-      shadow.org_z[k] = hit ? o.z : 0.0f;
-      shadow.tnear[k] = 0.0f;
-      shadow.dir_x[k] = float(sun.x);
-      shadow.dir_y[k] = float(sun.y);
-      shadow.dir_z[k] = float(sun.z);
-      shadow.time[k] = 0.0f;
-      shadow.tfar[k] = kInf;
-      shadow.mask[k] = 0xFFFFFFFFu;
-      shadow.id[k] = unsigned(k);
-      shadow.flags[k] = 0;
+      setLane(shadow, k, hit ? o : glm::vec3(0.0f), glm::vec3(sun), 0.0f, kInf);
     }
-    // Shadow rays use an incoherent context: with RTC_INTERSECT_CONTEXT_FLAG_COHERENT, Embree
-    // 3.13.5's rtcOccluded16 never returned for these packets (distinct origins, instanced
-    // trees; observed on the default scene, see docs/raytrace-notes.md).
+    // Shadow rays go as rtcIntersect16 packets under a coherent context (parallel rays from
+    // neighbouring points): blocked iff anything is hit, as rtcOccluded16 would say, and
+    // 1.1-1.4x faster at 1080p than rtcOccluded16 under the incoherent context, while under the
+    // coherent one Embree 3.13.5's rtcOccluded16 never returned on the default scene
+    // (docs/raytrace-notes.md).
     RTCIntersectContext shadowContext;
     rtcInitIntersectContext(&shadowContext);
-    bool anyShadowRay = false;
-    for (int k = 0; k < kPacketSize; ++k) anyShadowRay |= shadowValid[k] != 0;
-    if (anyShadowRay) rtcOccluded16(shadowValid, scene.handle(), &shadowContext, &shadow);
+    shadowContext.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    if (anyShadowRay) rtcIntersect16(shadowValid, scene.handle(), &shadowContext, &shadow);
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
       const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
@@ -271,8 +268,7 @@ struct TileRenderer {
         c = shader->sky(d);
         for (int a = 0; a < 3; ++a) frame.normal[3 * index + a] = 0.0f;
       } else {
-        // rtcOccluded16 sets tfar to -inf for blocked rays.
-        const bool lit = shadowValid[k] && shadow.tfar[k] >= 0.0f;
+        const bool lit = shadowValid[k] && shadow.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
         c = shader->radiance(points[k], lit);
         for (int a = 0; a < 3; ++a) frame.normal[3 * index + a] = float(points[k].normal[a]);
       }
@@ -295,8 +291,12 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   frame.resize(rays.width, rays.height, !options.depthOnly);
   const Shader* shader = options.depthOnly ? nullptr : &scene.shader();
   AtomicFallbackCounts fallback;
+  std::optional<HeightfieldTracer::Fan> fan;
+  if (const HeightfieldTracer* tracer = scene.exactTerrainFallback())
+    fan = tracer->fanFrom(glm::dvec3(rays.origin));
   const TileRenderer tiles{scene, rays,     options,       shader,
-                           frame, fallback, scene.trees(), scene.firstTreeGeomId()};
+                           frame, fallback, scene.trees(), scene.firstTreeGeomId(),
+                          fan ? &*fan : nullptr};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is
