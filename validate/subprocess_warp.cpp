@@ -15,6 +15,7 @@
 #include <warpcheck/validate/subprocess_warp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -109,6 +110,52 @@ bool hasEnded(pid_t pid) {
     if (errno != EINTR) return true;  // ECHILD: nothing left to wait for
   }
 }
+
+// The process groups of the programs running now, for the termination handler: one slot per
+// program (--jobs is at most 1024), 0 when free. Lock-free atomics, so the handler may read them.
+constexpr int kMaxLivePrograms = 1024;
+static_assert(std::atomic<pid_t>::is_always_lock_free);
+std::atomic<pid_t> gLiveGroups[kMaxLivePrograms];
+constexpr int kTerminationSignals[] = {SIGINT, SIGTERM, SIGHUP};
+struct sigaction gPreviousActions[std::size(kTerminationSignals)];
+std::atomic<bool> gHandlerInstalled{false};
+
+// Only async-signal-safe calls: kill, sigaction, raise.
+void killLiveGroupsAndReraise(int sig) {
+  for (std::atomic<pid_t>& slot : gLiveGroups) {
+    const pid_t group = slot.load(std::memory_order_relaxed);
+    if (group > 0) ::kill(-group, SIGKILL);
+  }
+  for (size_t k = 0; k < std::size(kTerminationSignals); ++k)
+    if (kTerminationSignals[k] == sig) ::sigaction(sig, &gPreviousActions[k], nullptr);
+  ::raise(sig);  // delivered as the previous disposition says once this handler returns
+}
+
+/// Holds a running program's process group in a slot of gLiveGroups until release().
+class LiveGroup {
+ public:
+  explicit LiveGroup(pid_t group) {
+    for (std::atomic<pid_t>& slot : gLiveGroups) {
+      pid_t expected = 0;
+      if (slot.compare_exchange_strong(expected, group)) {
+        slot_ = &slot;
+        return;
+      }
+    }
+  }
+  /// Called after the group was killed and before the leader is reaped, so that the handler
+  /// never signals a group id the system may have given to someone else.
+  void release() {
+    if (slot_) slot_->store(0);
+    slot_ = nullptr;
+  }
+  ~LiveGroup() { release(); }
+  LiveGroup(const LiveGroup&) = delete;
+  LiveGroup& operator=(const LiveGroup&) = delete;
+
+ private:
+  std::atomic<pid_t>* slot_ = nullptr;
+};
 
 int reap(pid_t pid) {
   int status = 0;
@@ -519,6 +566,7 @@ ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS) {
     run.code = spawned;
     return run;
   }
+  LiveGroup live(pid);
   ::fcntl(fds[0], F_SETFL, ::fcntl(fds[0], F_GETFL) | O_NONBLOCK);
 
   using Clock = std::chrono::steady_clock;
@@ -542,6 +590,7 @@ ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS) {
   // Kill the whole group: on timeout the program with all its children, otherwise whatever it
   // left running. The leader is not reaped yet, so the group id is still ours.
   ::kill(-pid, SIGKILL);
+  live.release();
   const int status = reap(pid);
   while (open && drainOnce(fds[0], tail)) {
     pollfd p{fds[0], POLLIN, 0};
@@ -568,6 +617,15 @@ bool isFlowExtension(const std::string& ext) {
 
 std::unique_ptr<Warp> makeSubprocessWarp(const SubprocessWarpOptions& options) {
   return std::make_unique<SubprocessWarp>(options);
+}
+
+void killProgramsOnTermination() {
+  if (gHandlerInstalled.exchange(true)) return;
+  struct sigaction action{};
+  action.sa_handler = killLiveGroupsAndReraise;
+  sigemptyset(&action.sa_mask);
+  for (size_t k = 0; k < std::size(kTerminationSignals); ++k)
+    ::sigaction(kTerminationSignals[k], &action, &gPreviousActions[k]);
 }
 
 }  // namespace warpcheck

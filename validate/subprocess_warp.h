@@ -63,6 +63,14 @@ inline constexpr size_t kStderrLineBytes = 400;
 /// is killed too, and the child is always reaped.
 ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS);
 
+/// For the command line: on SIGINT, SIGTERM or SIGHUP, kill the process groups of the programs
+/// runProgram is running, then end as that signal would have (the previous disposition is
+/// restored and the signal raised again). The programs run in their own process groups so that
+/// a timeout can kill what they started — which also keeps a terminal's Ctrl-C, sent to
+/// warpcheck's group, from reaching them. Idempotent. The library never installs it itself: a
+/// host embedding warpcheck (Python) keeps its own handlers.
+void killProgramsOnTermination();
+
 struct SubprocessWarpOptions {
   std::string command;         ///< the --command string
   std::string outExt = ".flo";  ///< the extension of {out}: a flow format or an image format

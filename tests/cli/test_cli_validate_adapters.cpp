@@ -4,7 +4,10 @@
 // or a plugin can fail, each with its documented status or exit code and message.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/dataset.h>
@@ -348,6 +351,52 @@ TEST_F(CliValidateAdaptersTest, AProgramPastTheTimeoutIsKilledWithItsChildren) {
   const pid_t sleeper = std::stoi(test::readText(pidFile));
   for (int i = 0; i < 100 && !processGone(sleeper); ++i) ::usleep(20000);
   EXPECT_TRUE(processGone(sleeper)) << "background child " << sleeper << " survived";
+}
+
+// Ctrl-C reaches only warpcheck's process group; the programs run in their own (for
+// --timeout-s), so warpcheck must end them itself, with what they started, and then end as
+// interrupted, leaving no OUT.
+TEST_F(CliValidateAdaptersTest, CtrlCEndsTheRunningProgramWithItsChildrenAndLeavesNoOut) {
+  const std::string programPid = path("program.pid"), childPid = path("child.pid");
+  const std::string script =
+      write("stuck.sh", "sleep 60 & echo $! > " + childPid + "; echo $$ > " + programPid +
+                            ".tmp; mv " + programPid + ".tmp " + programPid + "; wait\n");
+  const std::string out = path("out");
+  const std::string command = "sh " + script + " {pair} {out}";
+  const std::string dataset = datasetDir();
+  std::vector<std::string> words = {WARPCHECK_EXE, "validate", dataset, "--command", command,
+                                    "--jobs", "1", "--out", out};
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t warpcheck = 0;
+  ASSERT_EQ(::posix_spawn(&warpcheck, argv[0], &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  for (int i = 0; i < 1000 && !fs::exists(programPid); ++i) ::usleep(20000);
+  ASSERT_TRUE(fs::exists(programPid)) << "the program never started";
+  ASSERT_EQ(::kill(warpcheck, SIGINT), 0);
+  int status = 0;
+  pid_t ended = 0;
+  for (int i = 0; i < 500 && ended == 0; ++i) {
+    ended = ::waitpid(warpcheck, &status, WNOHANG);
+    if (ended == 0) ::usleep(20000);
+  }
+  if (ended == 0) {
+    ::kill(warpcheck, SIGKILL);
+    ::waitpid(warpcheck, &status, 0);
+    FAIL() << "warpcheck did not end within 10 s of SIGINT";
+  }
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) << "status " << status;
+  for (const std::string& file : {programPid, childPid}) {
+    const pid_t pid = std::stoi(test::readText(file));
+    for (int i = 0; i < 100 && !processGone(pid); ++i) ::usleep(20000);
+    EXPECT_TRUE(processGone(pid)) << file << ": " << pid << " survived warpcheck's SIGINT";
+  }
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST_F(CliValidateAdaptersTest, BadCommandsAreExitTwoBeforeAnyPair) {

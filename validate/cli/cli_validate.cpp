@@ -78,7 +78,12 @@ std::unique_ptr<Warp> chosenWarp(const ValidateArgs& args) {
        [&] { return makeCandidateDirWarp(args.candidate, args.exrModel); }},
       {"--images", "--images CDIR", &args.images, [&] { return makeImageDirWarp(args.images); }},
       {"--model", "--model NAME", &args.model, [&] { return makeModelWarp(args.model); }},
-      {"--command", "--command CMD", &args.command, [&] { return makeSubprocessWarp(subprocessOptions(args)); }},
+      {"--command", "--command CMD", &args.command,
+       [&] {
+         // Ctrl-C (or a batch system's SIGTERM) ends the programs too, not only warpcheck.
+         killProgramsOnTermination();
+         return makeSubprocessWarp(subprocessOptions(args));
+       }},
       {"--plugin", "--plugin LIB.so", &args.plugin,
        [&] { return makePluginWarp(args.plugin, args.pluginConfig); }},
   };
