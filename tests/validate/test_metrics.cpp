@@ -470,6 +470,10 @@ struct BatchCase {
   // The linearization shape too: an estimate as the reference, judged on the truth's mask.
   std::array<FlowComparison, 3> comparisons{
       {{&c.truth, &c.estimate}, {&c.estimate, &second}, {&c.truth, &second}}};
+  // The comparisons point into this object: a copy would point into the original.
+  BatchCase() = default;
+  BatchCase(const BatchCase&) = delete;
+  BatchCase& operator=(const BatchCase&) = delete;
 
   std::vector<FrameMetrics> batch() const {
     std::vector<FrameMetrics> out(comparisons.size());
@@ -558,9 +562,10 @@ TEST(MetricsBatch, BadInputsThrowInputError) {
   b.comparisons[2] = {&transposed, &transposed};
   EXPECT_THROW(compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch),
                InputError);
-  b = BatchCase();
-  b.c.truth.mask[12345] = 5;
-  EXPECT_THROW(compareFlowsBatch(b.comparisons, b.c.depth, b.c.truth.mask, out, scratch),
+  BatchCase badMask;
+  badMask.c.truth.mask[12345] = 5;
+  EXPECT_THROW(compareFlowsBatch(badMask.comparisons, badMask.c.depth, badMask.c.truth.mask, out,
+                                 scratch),
                InputError);
 }
 
