@@ -141,20 +141,10 @@ class CliOutputsTest : public test::ScratchDirTest {
   /// Starts `warpcheck args...` in the scratch directory, kills it with SIGKILL after `delay`
   /// (or lets it finish first), and returns whether it was killed.
   bool runAndKill(const std::vector<std::string>& args, std::chrono::microseconds delay) const {
-    std::vector<std::string> argv = {WARPCHECK_EXE};
-    argv.insert(argv.end(), args.begin(), args.end());
-    std::vector<char*> cargv;
-    for (std::string& a : argv) cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-    const std::string cwd = dir_.string();
-    fs::current_path(cwd);
-    pid_t pid = 0;
-    EXPECT_EQ(posix_spawn(&pid, WARPCHECK_EXE, &actions, nullptr, cargv.data(), environ), 0);
-    posix_spawn_file_actions_destroy(&actions);
+    fs::current_path(dir_);
+    const pid_t pid = test::spawnWarpcheck(args);
+    EXPECT_GT(pid, 0);
+    if (pid <= 0) return false;
     std::this_thread::sleep_for(delay);
     const bool killed = ::kill(pid, SIGKILL) == 0;
     int status = 0;

@@ -4,9 +4,7 @@
 // or a plugin can fail, each with its documented status or exit code and message.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <warpcheck/flow/camera_path.h>
@@ -363,19 +361,9 @@ TEST_F(CliValidateAdaptersTest, CtrlCEndsTheRunningProgramWithItsChildrenAndLeav
                             ".tmp; mv " + programPid + ".tmp " + programPid + "; wait\n");
   const std::string out = path("out");
   const std::string command = "sh " + script + " {pair} {out}";
-  const std::string dataset = datasetDir();
-  std::vector<std::string> words = {WARPCHECK_EXE, "validate", dataset, "--command", command,
-                                    "--jobs", "1", "--out", out};
-  std::vector<char*> argv;
-  for (std::string& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  pid_t warpcheck = 0;
-  ASSERT_EQ(::posix_spawn(&warpcheck, argv[0], &actions, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&actions);
+  const pid_t warpcheck = test::spawnWarpcheck(
+      {"validate", datasetDir(), "--command", command, "--jobs", "1", "--out", out});
+  ASSERT_GT(warpcheck, 0);
   for (int i = 0; i < 1000 && !fs::exists(programPid); ++i) ::usleep(20000);
   ASSERT_TRUE(fs::exists(programPid)) << "the program never started";
   ASSERT_EQ(::kill(warpcheck, SIGINT), 0);
