@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <warpcheck/raytrace/forest.h>
 #include <warpcheck/raytrace/heightfield.h>
@@ -294,9 +295,9 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   std::optional<HeightfieldTracer::Fan> fan;
   if (const HeightfieldTracer* tracer = scene.exactTerrainFallback())
     fan = tracer->fanFrom(glm::dvec3(rays.origin));
-  const TileRenderer tiles{scene, rays,     options,       shader,
-                           frame, fallback, scene.trees(), scene.firstTreeGeomId(),
-                          fan ? &*fan : nullptr};
+  const TileRenderer tiles{scene,  rays,     options,       shader,
+                           frame,  fallback, scene.trees(), scene.firstTreeGeomId(),
+                           fan ? &*fan : nullptr};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is
@@ -353,14 +354,14 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
 namespace {
 
 /// One segment packet (every ray field set, Embree minimal.cpp style) and its exact terrain
-/// fallback; returns the occluded lanes as bits and the fallback's among them. It is traced by
+/// fallback (retraceTerrainMisses, from `fan`, the float origin's fan, or null without a
+/// tracer); returns the occluded lanes as bits and the fallback's among them. It is traced by
 /// rtcIntersect16 under a coherent context, not rtcOccluded16: any hit in [tNear, tFar] occludes
 /// either way, the coherent packet traversal is 1.3x faster at 1080p, and rtcOccluded16 never
 /// returned under the coherent flag on the default scene (Embree 3.13.5; docs/raytrace-notes.md).
-/// `fan` is the float origin's fan (HeightfieldTracer::fanFrom), when there is a tracer.
 ExactFallbackCounts occludedPacket(const Scene& scene, const glm::vec3& o, const glm::vec3* dirs,
                                    const uint8_t* laneValid, float tNear, float tFar,
-                                   const HeightfieldTracer::Fan& fan,
+                                   const HeightfieldTracer::Fan* fan,
                                    RTCIntersectContext& context, uint32_t& occludedLanes,
                                    uint32_t& fallbackLanes) {
   alignas(64) RTCRayHit16 rh;
@@ -370,28 +371,11 @@ ExactFallbackCounts occludedPacket(const Scene& scene, const glm::vec3& o, const
     setLane(rh, k, o, laneValid[k] ? dirs[k] : glm::vec3(0.0f, 0.0f, 1.0f), tNear, tFar);
   }
   rtcIntersect16(valid, scene.handle(), &context, &rh);
-  occludedLanes = fallbackLanes = 0;
-  ExactFallbackCounts counts;
-  const HeightfieldTracer* tracer = scene.exactTerrainFallback();
-  for (int k = 0; k < kPacketSize; ++k) {
-    if (!valid[k]) continue;
-    if (!embreeMissed(rh, k)) {
-      occludedLanes |= 1u << k;
-      continue;
-    }
-    if (!tracer) continue;
-    const glm::dvec3 od(o), d(dirs[k]);
-    // A hit at a non-finite distance is re-traced whenever the segment may hit at all, a plain
-    // miss when the segment changes side of the surface (retraceTerrainMisses' rule).
-    const bool plainMiss = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
-    if (plainMiss ? !tracer->mayChangeSide(fan, d, tNear, tFar) : !tracer->mayHit(od, d, tNear, tFar))
-      continue;
-    ++counts.traced;
-    if (!tracer->intersect(od, d, tNear, tFar).hit()) continue;
-    ++counts.hits;
-    occludedLanes |= 1u << k;
-    fallbackLanes |= 1u << k;
-  }
+  const ExactFallbackCounts counts =
+      retraceTerrainMisses(scene, valid, rh, tFar, fallbackLanes, fan);
+  occludedLanes = 0;
+  for (int k = 0; k < kPacketSize; ++k)
+    if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) occludedLanes |= 1u << k;
   return counts;
 }
 
@@ -411,8 +395,9 @@ ExactFallbackCounts occludedSegments(const Scene& scene, const glm::dvec3& origi
   }
   const glm::vec3 o(origin);
   const size_t packets = directions.size() / kPacketSize;
-  const HeightfieldTracer* tracer = scene.exactTerrainFallback();
-  const HeightfieldTracer::Fan fan = tracer ? tracer->fanFrom(glm::dvec3(o)) : HeightfieldTracer::Fan{};
+  std::optional<HeightfieldTracer::Fan> fan;
+  if (const HeightfieldTracer* tracer = scene.exactTerrainFallback())
+    fan = tracer->fanFrom(glm::dvec3(o));
   AtomicFallbackCounts fallback;
   tbb::parallel_for(
       tbb::blocked_range<size_t>(0, packets, 16), [&](const tbb::blocked_range<size_t>& r) {
@@ -424,7 +409,8 @@ ExactFallbackCounts occludedSegments(const Scene& scene, const glm::dvec3& origi
           const size_t first = p * kPacketSize;
           uint32_t occludedLanes = 0, fallbackLanes = 0;
           fallback.add(occludedPacket(scene, o, &directions[first], &valid[first], tNear, tFar,
-                                      fan, context, occludedLanes, fallbackLanes));
+                                      fan ? &*fan : nullptr, context, occludedLanes,
+                                      fallbackLanes));
           for (int k = 0; k < kPacketSize; ++k) {
             occluded[first + size_t(k)] = uint8_t((occludedLanes >> k) & 1u);
             if (!fromFallback.empty())
