@@ -598,7 +598,7 @@ ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const
     return inout.mask[k] == uint8_t(PixelClass::Visible) ? (long long)k : -1;
   };
   // Buffers kept per thread between calls: a sequence marks occlusions frame after frame at one
-  // size, and fresh buffers cost page faults (a tenth of the pass at 1080p).
+  // size, and fresh buffers cost page faults (5-8 % of the pass at 1080p, perf).
   // (The lambdas below reach them through references: a thread_local named inside a TBB task
   // would be the worker thread's own copy.)
   thread_local OcclusionBuffers buffers;
