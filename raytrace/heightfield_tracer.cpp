@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <warpcheck/raytrace/heightfield.h>
 
@@ -235,6 +238,51 @@ std::vector<double> everyNthLine(const std::vector<double>& lines, int step, int
   return out;
 }
 
+// sidesDiffer's verdict on the sides of a span's ends (sideOf's +1, -1, or 0 for "within
+// rounding", which counts as both).
+bool sidesDifferBetween(int first, int last) { return first == 0 || last == 0 || first != last; }
+
+// (c - lines[i]) / (lines[i + 1] - lines[i]), the position of c in cell i; by the exact inverse
+// when the spacing is an even power of two (evenPowerOfTwoSpacing), with the same bits.
+double cellFraction(double c, const std::vector<double>& lines, size_t i, bool powerOfTwoSpacing,
+                    double invSpacing) {
+  const double offset = c - lines[i];
+  return powerOfTwoSpacing ? offset * invSpacing : offset / (lines[i + 1] - lines[i]);
+}
+
+// True if every cell of `lines` is exactly as wide as the first and that width is a power of
+// two: then (c - lines[i]) / width and (c - lines[i]) * (1 / width) are the same real number,
+// both correctly rounded, so the multiplication gives the division's bits at a fraction of its
+// latency (whole-metre cells of 1, 2, 4, 8 ... m below 2^24 m are exact floats).
+bool evenPowerOfTwoSpacing(const std::vector<double>& lines) {
+  if (lines.size() < 2) return false;
+  const double width = lines[1] - lines[0];
+  int exponent = 0;
+  if (!(width > 0) || std::frexp(width, &exponent) != 0.5) return false;
+  for (size_t i = 1; i + 1 < lines.size(); ++i)
+    if (lines[i + 1] - lines[i] != width) return false;
+  return true;
+}
+
+// True if the box [lo, hi] holds both ends of origin + t * direction, t in [tNear, tFar],
+// by a margin far above the rounding of clipToBounds' slab quotients: every slab's entry then
+// lies before tNear and its exit after tFar, so the clip would return [tNear, tFar] exactly
+// (its pad only ever widens towards them). Saves the six divisions for the common segment that
+// starts and ends over the terrain.
+[[gnu::always_inline]] inline bool spanInsideBox(const glm::dvec3& o, const glm::dvec3& d,
+                                                 double tNear, double tFar, const glm::dvec3& lo,
+                                                 const glm::dvec3& hi) {
+  if (!std::isfinite(tFar)) return false;
+  for (int a = 0; a < 3; ++a) {
+    const double start = o[a] + tNear * d[a], end = o[a] + tFar * d[a];
+    const double margin = 1e-9 * (std::abs(lo[a]) + std::abs(hi[a]) + std::abs(o[a]) +
+                                  std::abs(tNear * d[a]) + std::abs(tFar * d[a]));
+    if (!(std::min(start, end) >= lo[a] + margin && std::max(start, end) <= hi[a] - margin))
+      return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 HeightfieldTracer::HeightfieldTracer(const Heightfield& hf)
@@ -267,6 +315,8 @@ HeightfieldTracer::HeightfieldTracer(const Heightfield& hf)
   buildSuperblocks();
   xInvSpacing_ = 1.0 / (xLines_[1] - xLines_[0]);
   yInvSpacing_ = 1.0 / (yLines_[1] - yLines_[0]);
+  xPowerOfTwoSpacing_ = evenPowerOfTwoSpacing(xLines_);
+  yPowerOfTwoSpacing_ = evenPowerOfTwoSpacing(yLines_);
   double slopeX = 0, slopeY = 0;
   for (int iy = 0; iy < hf.rows(); ++iy) {
     for (int ix = 0; ix < hf.cols(); ++ix) {
@@ -306,6 +356,7 @@ HeightfieldTracer::Interval HeightfieldTracer::clipToBounds(const glm::dvec3& o,
   // Slab test (Kay & Kajiya 1986) against the terrain's bounding box.
   const glm::dvec3 lo(xLines_.front(), yLines_.front(), double(minHeight_));
   const glm::dvec3 hi(xLines_.back(), yLines_.back(), double(maxHeight_));
+  if (spanInsideBox(o, d, tNear, tFar, lo, hi)) return {tNear, tFar};
   double begin = tNear, end = tFar;
   for (int a = 0; a < 3; ++a) {
     if (d[a] == 0) {
@@ -331,13 +382,128 @@ double HeightfieldTracer::surfaceHeight(double x, double y) const {
   const int ix = cellIndex(xLines_.data(), heightfield_.cols() - 1, x, xInvSpacing_);
   const int iy = cellIndex(yLines_.data(), heightfield_.rows() - 1, y, yInvSpacing_);
   const size_t i = size_t(ix), j = size_t(iy);
-  const double u = std::clamp((x - xLines_[i]) / (xLines_[i + 1] - xLines_[i]), 0.0, 1.0);
-  const double v = std::clamp((y - yLines_[j]) / (yLines_[j + 1] - yLines_[j]), 0.0, 1.0);
+  const double u =
+      std::clamp(cellFraction(x, xLines_, i, xPowerOfTwoSpacing_, xInvSpacing_), 0.0, 1.0);
+  const double v =
+      std::clamp(cellFraction(y, yLines_, j, yPowerOfTwoSpacing_, yInvSpacing_), 0.0, 1.0);
   const double h0 = heightfield_.at(ix, iy), h1 = heightfield_.at(ix + 1, iy);
   const double h2 = heightfield_.at(ix + 1, iy + 1), h3 = heightfield_.at(ix, iy + 1);
   // The split of intersectCell: (v0 v1 v3) below the diagonal u + v = 1, (v2 v3 v1) above.
   if (u + v <= 1.0) return h0 + u * (h1 - h0) + v * (h3 - h0);
   return h2 + (1.0 - u) * (h3 - h2) + (1.0 - v) * (h1 - h2);
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define WARPCHECK_AVX512 __attribute__((target("avx512f,avx512dq,avx512vl")))
+// GCC 12's AVX-512 headers start masked intrinsics from an undefined register (harmless).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace {
+
+// cellIndex's first walk, `while (i > 0 && coord < lines[i]) --i`: the lanes that would step.
+WARPCHECK_AVX512 inline __mmask8 walksDown(const double* lines, __m512d coord, __m256i i) {
+  return __mmask8(_mm256_cmpgt_epi32_mask(i, _mm256_setzero_si256()) &
+                  _mm512_cmp_pd_mask(coord, _mm512_i32gather_pd(i, lines, 8), _CMP_LT_OQ));
+}
+
+// Its second walk, `while (i < cells - 1 && coord >= lines[i + 1]) ++i`: likewise.
+WARPCHECK_AVX512 inline __mmask8 walksUp(const double* lines, int cells, __m512d coord, __m256i i) {
+  const __m256i next = _mm256_add_epi32(i, _mm256_set1_epi32(1));
+  return __mmask8(_mm256_cmplt_epi32_mask(i, _mm256_set1_epi32(cells - 1)) &
+                  _mm512_cmp_pd_mask(coord, _mm512_i32gather_pd(next, lines, 8), _CMP_GE_OQ));
+}
+
+// Eight of cellIndex at once: its first guess, then one step of each walk; the mask is false
+// for the lanes that would walk further (surfaceHeights then asks cellIndex itself).
+WARPCHECK_AVX512 inline __mmask8 cellIndex8(const double* lines, int cells, __m512d coord,
+                                            double invSpacing, __m256i& index) {
+  const __m512d guess =
+      _mm512_mul_pd(_mm512_sub_pd(coord, _mm512_set1_pd(lines[0])), _mm512_set1_pd(invSpacing));
+  const __mmask8 positive = _mm512_cmp_pd_mask(guess, _mm512_setzero_pd(), _CMP_GT_OQ);
+  const __m512d capped = _mm512_min_pd(guess, _mm512_set1_pd(double(cells - 1)));
+  __m256i i = _mm256_maskz_mov_epi32(positive, _mm512_cvttpd_epi32(capped));
+  const __m256i one = _mm256_set1_epi32(1);
+  i = _mm256_mask_sub_epi32(i, walksDown(lines, coord, i), i, one);
+  __mmask8 settled = __mmask8(~walksDown(lines, coord, i));
+  i = _mm256_mask_add_epi32(i, walksUp(lines, cells, coord, i), i, one);
+  settled &= __mmask8(~walksUp(lines, cells, coord, i));
+  index = i;
+  return settled;
+}
+
+// std::clamp(v, 0.0, 1.0) lane by lane, NaN kept.
+WARPCHECK_AVX512 inline __m512d clamp01(__m512d v) {
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+  v = _mm512_mask_mov_pd(v, _mm512_cmp_pd_mask(v, zero, _CMP_LT_OQ), zero);
+  return _mm512_mask_mov_pd(v, _mm512_cmp_pd_mask(one, v, _CMP_LT_OQ), one);
+}
+
+// cellFraction, clamped to [0, 1] as surfaceHeight clamps it.
+WARPCHECK_AVX512 inline __m512d cellFraction8(__m512d c, const double* lines, __m256i i,
+                                              bool powerOfTwoSpacing, double invSpacing) {
+  const __m512d start = _mm512_i32gather_pd(i, lines, 8);
+  const __m512d offset = _mm512_sub_pd(c, start);
+  if (powerOfTwoSpacing) return clamp01(_mm512_mul_pd(offset, _mm512_set1_pd(invSpacing)));
+  const __m256i next = _mm256_add_epi32(i, _mm256_set1_epi32(1));
+  const __m512d width = _mm512_sub_pd(_mm512_i32gather_pd(next, lines, 8), start);
+  return clamp01(_mm512_div_pd(offset, width));
+}
+
+WARPCHECK_AVX512 inline __m512d gatherHeights(const float* heights, __m256i at) {
+  return _mm512_cvtps_pd(_mm256_i32gather_ps(heights, at, 4));
+}
+
+}  // namespace
+
+// surfaceHeight's arithmetic, operation for operation (the project builds with
+// -ffp-contract=off, so nothing is fused), on eight points.
+WARPCHECK_AVX512 void HeightfieldTracer::surfaceHeights8(const double* xs, const double* ys,
+                                                         double* out) const {
+  const __m512d x = _mm512_loadu_pd(xs), y = _mm512_loadu_pd(ys);
+  __m256i ix, iy;
+  const __mmask8 settled =
+      cellIndex8(xLines_.data(), heightfield_.cols() - 1, x, xInvSpacing_, ix) &
+      cellIndex8(yLines_.data(), heightfield_.rows() - 1, y, yInvSpacing_, iy);
+  const __m512d u = cellFraction8(x, xLines_.data(), ix, xPowerOfTwoSpacing_, xInvSpacing_);
+  const __m512d v = cellFraction8(y, yLines_.data(), iy, yPowerOfTwoSpacing_, yInvSpacing_);
+  const float* heights = heightfield_.heights().data();
+  const __m256i one = _mm256_set1_epi32(1), cols = _mm256_set1_epi32(heightfield_.cols());
+  const __m256i v0 = _mm256_add_epi32(_mm256_mullo_epi32(iy, cols), ix);  // vertex (ix, iy)
+  const __m256i v3 = _mm256_add_epi32(v0, cols);                          // (ix, iy + 1)
+  const __m512d h0 = gatherHeights(heights, v0);
+  const __m512d h1 = gatherHeights(heights, _mm256_add_epi32(v0, one));
+  const __m512d h2 = gatherHeights(heights, _mm256_add_epi32(v3, one));
+  const __m512d h3 = gatherHeights(heights, v3);
+  const __m512d oneD = _mm512_set1_pd(1.0);
+  // h0 + u (h1 - h0) + v (h3 - h0) below the diagonal, h2 + (1 - u)(h3 - h2) + (1 - v)(h1 - h2)
+  // above it, summed left to right as there.
+  const __m512d lower = _mm512_add_pd(_mm512_add_pd(h0, _mm512_mul_pd(u, _mm512_sub_pd(h1, h0))),
+                                      _mm512_mul_pd(v, _mm512_sub_pd(h3, h0)));
+  const __m512d upper =
+      _mm512_add_pd(_mm512_add_pd(h2, _mm512_mul_pd(_mm512_sub_pd(oneD, u), _mm512_sub_pd(h3, h2))),
+                    _mm512_mul_pd(_mm512_sub_pd(oneD, v), _mm512_sub_pd(h1, h2)));
+  const __mmask8 belowDiagonal = _mm512_cmp_pd_mask(_mm512_add_pd(u, v), oneD, _CMP_LE_OQ);
+  _mm512_storeu_pd(out, _mm512_mask_mov_pd(upper, belowDiagonal, lower));
+  for (int k = 0; k < 8; ++k)
+    if (!((settled >> k) & 1u)) out[k] = surfaceHeight(xs[k], ys[k]);
+}
+#pragma GCC diagnostic pop
+#endif
+
+void HeightfieldTracer::surfaceHeights(const double x[kLanes], const double y[kLanes],
+                                       double out[kLanes]) const {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  static const bool avx512 = __builtin_cpu_supports("avx512f") &&
+                             __builtin_cpu_supports("avx512dq") &&
+                             __builtin_cpu_supports("avx512vl");
+  if (avx512) {
+    for (int k = 0; k < kLanes; k += 8) surfaceHeights8(x + k, y + k, out + k);
+    return;
+  }
+#endif
+  for (int k = 0; k < kLanes; ++k) out[k] = surfaceHeight(x[k], y[k]);
 }
 
 bool HeightfieldTracer::risesOutThroughTop(const glm::dvec3& o, const glm::dvec3& d, double tNear,
@@ -353,12 +519,22 @@ bool HeightfieldTracer::risesOutThroughTop(const glm::dvec3& o, const glm::dvec3
 }
 
 int HeightfieldTracer::sideOf(const glm::dvec3& p) const {
+  const int side = sideWithoutLookUp(p);
+  return side != 2 ? side : sideAbove(p, surfaceHeight(p.x, p.y));
+}
+
+[[gnu::always_inline]] inline int HeightfieldTracer::sideWithoutLookUp(const glm::dvec3& p) const {
   // Above the highest or below the lowest vertex needs no look-up: most sky rays leave the
   // box through its top, and a look-up far from the camera is a cache miss.
   const double margin = 1e-6 * (1.0 + std::abs(p.z));
   if (p.z > double(maxHeight_) + margin) return 1;
   if (p.z < double(minHeight_) - margin) return -1;
-  const double above = p.z - surfaceHeight(p.x, p.y);
+  return 2;
+}
+
+[[gnu::always_inline]] inline int HeightfieldTracer::sideAbove(const glm::dvec3& p,
+                                                               double surface) {
+  const double above = p.z - surface;
   // Within rounding of the surface counts as both sides.
   return std::abs(above) <= 1e-9 * (1.0 + std::abs(p.z)) ? 0 : above > 0 ? 1 : -1;
 }
@@ -368,8 +544,7 @@ bool HeightfieldTracer::sidesDiffer(const glm::dvec3& origin, const glm::dvec3& 
   if (!(span.begin <= span.end)) return false;
   if (!std::isfinite(span.end)) return true;  // no exit to test: let the traversal decide
   const int first = startSide != 2 ? startSide : sideOf(origin + span.begin * direction);
-  const int last = sideOf(origin + span.end * direction);
-  return first == 0 || last == 0 || first != last;
+  return sidesDifferBetween(first, sideOf(origin + span.end * direction));
 }
 
 bool HeightfieldTracer::mayChangeSide(const glm::dvec3& origin, const glm::dvec3& direction,
@@ -387,7 +562,9 @@ HeightfieldTracer::Fan HeightfieldTracer::fanFrom(const glm::dvec3& origin) cons
   return {origin, origin.z - surfaceHeight(origin.x, origin.y)};
 }
 
-int HeightfieldTracer::sideNearFan(const Fan& fan, const glm::dvec3& d, double t) const {
+[[gnu::always_inline]] inline int HeightfieldTracer::sideNearFan(const Fan& fan,
+                                                                 const glm::dvec3& d,
+                                                                 double t) const {
   // Between the origin and p = origin + t d the surface rises or falls by at most
   // slopeBound_ |t d_xy|, and p by |t d_z|: if the origin clears the surface by more than that
   // plus twice sideOf's rounding band, sideOf(p) would return the origin's side. (|x| + |y|
@@ -408,6 +585,59 @@ bool HeightfieldTracer::mayChangeSide(const Fan& fan, const glm::dvec3& directio
   const Interval span = clipToBounds(fan.origin, direction, tNear, tFar);
   if (!(span.begin <= span.end)) return false;
   return sidesDiffer(fan.origin, direction, span, sideNearFan(fan, direction, span.begin));
+}
+
+[[gnu::always_inline]] inline bool HeightfieldTracer::riseThroughTopExcluded(const Fan& fan,
+                                                                             const glm::dvec3& d,
+                                                                             double tNear) const {
+  // risesOutThroughTop's first test, which is false for most segments (they run down).
+  const double x0 = xLines_.front(), x1 = xLines_.back(), y0 = yLines_.front(), y1 = yLines_.back();
+  const glm::dvec3& o = fan.origin;
+  const bool inside = o.x >= x0 && o.x <= x1 && o.y >= y0 && o.y <= y1 &&
+                      o.z >= double(minHeight_) && o.z <= double(maxHeight_);
+  return !(d.z > 0) || !inside || tNear != 0;
+}
+
+uint32_t HeightfieldTracer::mayChangeSideLanes(const Fan& fan, const SegmentLanes& lanes) const {
+  // mayChangeSide(fan, ...) unrolled for the common segment: it cannot rise out through the
+  // top, lies inside the box (so the clip is [tNear, tFar]) and the fan proves its start's
+  // side. Its end's side is then all that is left, and those look-ups go as one batch. Any
+  // other lane takes mayChangeSide itself, so every decision is the same.
+  const glm::dvec3 lo(xLines_.front(), yLines_.front(), double(minHeight_));
+  const glm::dvec3 hi(xLines_.back(), yLines_.back(), double(maxHeight_));
+  const double tFar = lanes.tFar;
+  uint32_t result = 0, lookUps = 0;
+  alignas(64) double endX[kLanes], endY[kLanes], endZ[kLanes], surface[kLanes];
+  int startSide[kLanes];
+  for (int k = 0; k < kLanes; ++k) {
+    endX[k] = endY[k] = 0.0;
+    if (!((lanes.mask >> k) & 1u)) continue;
+    const glm::dvec3 d(lanes.dirX[k], lanes.dirY[k], lanes.dirZ[k]);
+    const double tNear = lanes.tNear[k];
+    const bool common = riseThroughTopExcluded(fan, d, tNear) &&
+                        spanInsideBox(fan.origin, d, tNear, tFar, lo, hi) && tNear <= tFar;
+    startSide[k] = common ? sideNearFan(fan, d, tNear) : 2;
+    if (startSide[k] == 2) {
+      result |= uint32_t(mayChangeSide(fan, d, tNear, tFar)) << k;
+      continue;
+    }
+    const glm::dvec3 end = fan.origin + tFar * d;  // sidesDiffer's end point, the same bits
+    const int side = sideWithoutLookUp(end);
+    if (side != 2) {
+      result |= uint32_t(sidesDifferBetween(startSide[k], side)) << k;
+      continue;
+    }
+    endX[k] = end.x, endY[k] = end.y, endZ[k] = end.z;
+    lookUps |= 1u << k;
+  }
+  if (!lookUps) return result;
+  surfaceHeights(endX, endY, surface);
+  for (int k = 0; k < kLanes; ++k) {
+    if (!((lookUps >> k) & 1u)) continue;
+    const int side = sideAbove({endX[k], endY[k], endZ[k]}, surface[k]);
+    result |= uint32_t(sidesDifferBetween(startSide[k], side)) << k;
+  }
+  return result;
 }
 
 TerrainHit HeightfieldTracer::intersect(const glm::dvec3& origin, const glm::dvec3& direction,

@@ -1,6 +1,7 @@
 #pragma once
 /// Exact double-precision ray casting of a Heightfield's traced surface: the terrain's
 /// fallback when Embree reports a miss, and the independent reference tracer of the tests.
+#include <cstdint>
 #include <glm/glm.hpp>
 #include <vector>
 
@@ -55,11 +56,29 @@ class HeightfieldTracer {
   /// mayChangeSide(fan.origin, direction, tNear, tFar), decision for decision, without the
   /// start's height look-up where the surface's slope bound already fixes the start's side
   /// (a start within tNear of an origin well above or below the surface).
-  bool mayChangeSide(const Fan& fan, const glm::dvec3& direction, double tNear,
-                     double tFar) const;
+  bool mayChangeSide(const Fan& fan, const glm::dvec3& direction, double tNear, double tFar) const;
+
+  /// A packet of segments from a fan's origin (Embree's ray-packet layout): lane k runs along
+  /// (dirX[k], dirY[k], dirZ[k]) over t in (tNear[k], tFar], for the lanes set in `mask`.
+  static constexpr int kLanes = 16;
+  struct SegmentLanes {
+    const float* dirX;
+    const float* dirY;
+    const float* dirZ;
+    const float* tNear;
+    double tFar;
+    uint32_t mask;
+  };
+  /// mayChangeSide(fan, direction k, tNear[k], tFar) of every lane in `lanes.mask`, as a bit
+  /// mask, decision for decision; the end points' surface look-ups go as one batch.
+  uint32_t mayChangeSideLanes(const Fan& fan, const SegmentLanes& lanes) const;
 
   /// Height of the traced surface at (x, y) on the float vertex grid; clamps to the border.
   double surfaceHeight(double x, double y) const;
+
+  /// surfaceHeight(x[k], y[k]) for k < kLanes, the same bits: eight points per instruction
+  /// where the CPU has AVX-512, which hides the height loads' cache misses behind each other.
+  void surfaceHeights(const double x[kLanes], const double y[kLanes], double out[kLanes]) const;
 
  private:
   struct Interval {
@@ -72,6 +91,14 @@ class HeightfieldTracer {
                         double tFar) const;
   /// +1 above the surface, -1 below, 0 within rounding of it (mayChangeSide's side test).
   int sideOf(const glm::dvec3& p) const;
+  /// sideOf's answer where the box alone decides it (above or below every vertex), else 2.
+  int sideWithoutLookUp(const glm::dvec3& p) const;
+  /// sideOf's answer for p over a surface at height `surface` (= surfaceHeight(p.x, p.y)).
+  static int sideAbove(const glm::dvec3& p, double surface);
+  /// surfaceHeights for eight points in AVX-512 (only called where the CPU has it).
+  void surfaceHeights8(const double* x, const double* y, double* out) const;
+  /// True where risesOutThroughTop(fan.origin, d, tNear, ...) is false whatever tFar.
+  bool riseThroughTopExcluded(const Fan& fan, const glm::dvec3& d, double tNear) const;
   /// The side of origin + t * direction if `fan` proves it, else 2 (unknown).
   int sideNearFan(const Fan& fan, const glm::dvec3& direction, double t) const;
   /// mayChangeSide on the clipped span with the start's side given (or 2: look it up).
@@ -90,6 +117,8 @@ class HeightfieldTracer {
   int supersX_ = 0, supersY_ = 0;
   float minHeight_ = 0, maxHeight_ = 0;
   double xInvSpacing_ = 1, yInvSpacing_ = 1;  ///< first-guess factors of the cell look-up
+  /// Every cell equally wide, a power of two: the inverse spacing is exact (surfaceHeight).
+  bool xPowerOfTwoSpacing_ = false, yPowerOfTwoSpacing_ = false;
   /// Bounds |h(a) - h(b)| / |a - b| over the surface: the largest x-edge slope plus the
   /// largest y-edge slope (a triangle's gradient is one of each).
   double slopeBound_ = 0;

@@ -77,6 +77,15 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
   hitLanes = 0;
   ExactFallbackCounts counts;
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
+  // With a fan, the plain misses' side tests go as one batch (mayChangeSideLanes: the same
+  // decisions as mayChangeSide lane by lane).
+  uint32_t plainMisses = 0, mayChangeLanes = 0;
+  for (int k = 0; k < kPacketSize; ++k)
+    if (valid[k] && rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) plainMisses |= 1u << k;
+  if (tracer && fan && plainMisses) {
+    mayChangeLanes = tracer->mayChangeSideLanes(
+        *fan, {rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, rh.ray.tnear, double(tFar), plainMisses});
+  }
   for (int k = 0; k < kPacketSize; ++k) {
     if (!valid[k] || !embreeMissed(rh, k)) continue;
     const bool plainMiss = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
@@ -89,7 +98,7 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
     // A plain miss is re-traced if the ray must have crossed the surface (an odd number of
     // times); a hit at a non-finite distance whenever it may hit at all.
     const bool mayChange =
-        fan ? tracer->mayChangeSide(*fan, d, tNear, tFar) : tracer->mayChangeSide(o, d, tNear, tFar);
+        fan ? ((mayChangeLanes >> k) & 1u) != 0 : tracer->mayChangeSide(o, d, tNear, tFar);
     if (plainMiss ? !mayChange : !tracer->mayHit(o, d, tNear, tFar)) continue;
     ++counts.traced;
     const TerrainHit hit = tracer->intersect(o, d, tNear, tFar);

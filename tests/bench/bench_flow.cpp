@@ -199,6 +199,21 @@ void BM_GroundTruthWithOcclusion(benchmark::State& state) {
   setCounters(state, v.frame.pixelCount(), 13.0 + 25.0);
 }
 
+/// BM_GroundTruthWithOcclusion on the same scene built without the exact terrain fallback:
+/// the difference is what the fallback's side tests cost (no segment of this view is
+/// re-traced).
+void BM_OcclusionWithoutExactFallback(benchmark::State& state) {
+  static const Scene scene = Scene::load(std::string(WARPCHECK_SOURCE_DIR) + "/scenes/hills.json",
+                                         {.robust = true, .exactTerrainFallback = false});
+  const View& v = view(width(state), height(state));
+  FlowField out;
+  for (auto _ : state) {
+    groundTruthWithVisibility(scene, v.base, v.target, v.frame.depth, out);
+    benchmark::DoNotOptimize(out.mask.data());
+  }
+  setCounters(state, v.frame.pixelCount(), 13.0 + 25.0);
+}
+
 /// The primary (depth-only) render of the same view, the yardstick of docs/design.md §7 for
 /// ground truth with visibility; into a reused frame, as the paper run renders.
 void BM_PrimaryRender(benchmark::State& state) {
@@ -420,6 +435,7 @@ void contractSizes(benchmark::internal::Benchmark* b) {
 }
 BENCHMARK(BM_GroundTruthWithOcclusion)->Apply(contractSizes);
 BENCHMARK(BM_PrimaryRender)->Apply(contractSizes);
+BENCHMARK(BM_OcclusionWithoutExactFallback)->Apply(sizes);
 BENCHMARK(BM_CompareFlows)->Apply(sizes);
 BENCHMARK(BM_CompareFlowsBatch)->Apply(sizes);
 BENCHMARK(BM_CompareFlowsBatchOneThread)->Apply(sizes);

@@ -8,6 +8,8 @@
 // change no mask.
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
 #include <random>
 #include <string>
 #include <thread>
@@ -124,6 +126,102 @@ TEST(FanSideTest, DecidesLikeThePlainSideTestForEveryOriginAndSegment) {
   // Both answers occur, so the comparison covered segments that cross and that do not.
   EXPECT_GT(changed, decided / 20);
   EXPECT_LT(changed, decided - decided / 20);
+}
+
+// The same field on cells of `cellM`: 2 m is a power of two (surfaceHeight multiplies by the
+// exact inverse), 0.3 m is not (it divides, and float vertex lines are unevenly spaced).
+Heightfield roughFieldOnCells(double cellM) {
+  const Heightfield f = roughField();
+  return Heightfield(f.cols(), f.rows(), cellM,
+                     std::vector<float>(f.heights().begin(), f.heights().end()));
+}
+
+bool sameBits(double a, double b) {
+  return (std::isnan(a) && std::isnan(b)) ||
+         std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b);
+}
+
+TEST(SurfaceHeightsTest, BatchGivesTheSingleLookUpsBitsEverywhere) {
+  for (double cellM : {2.0, 0.3}) {
+    const Heightfield field = roughFieldOnCells(cellM);
+    const HeightfieldTracer tracer(field);
+    const double extentX = (field.cols() - 1) * cellM, extentY = (field.rows() - 1) * cellM;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> unit(-0.2, 1.2);
+    constexpr int kLanes = HeightfieldTracer::kLanes;
+    for (int batch = 0; batch < 2000; ++batch) {
+      double x[kLanes], y[kLanes], out[kLanes];
+      for (int k = 0; k < kLanes; ++k) {
+        x[k] = unit(rng) * extentX;
+        y[k] = unit(rng) * extentY;
+        // Vertices, grid lines, diagonals, the borders, far outside, and NaN.
+        const int i = k % field.cols(), j = (k + batch) % field.rows();
+        if (batch % 5 == 1) x[k] = float(i * cellM);
+        if (batch % 5 == 2) y[k] = float(j * cellM);
+        if (batch % 5 == 3) y[k] = float(j * cellM) + (float((i + 1) * cellM) - x[k]);
+        if (batch == 4 && k < 4) x[k] = (k % 2 ? 1e300 : -1e300);
+        if (batch == 9 && k == 3) y[k] = NAN;
+      }
+      tracer.surfaceHeights(x, y, out);
+      for (int k = 0; k < kLanes; ++k) {
+        ASSERT_TRUE(sameBits(out[k], tracer.surfaceHeight(x[k], y[k])))
+            << "cell " << cellM << " at (" << x[k] << ", " << y[k] << "): " << out[k] << " vs "
+            << tracer.surfaceHeight(x[k], y[k]);
+      }
+    }
+  }
+}
+
+TEST(FanSideTest, LanesDecideLikeOneSegmentAtATime) {
+  for (double cellM : {2.0, 0.3}) {
+    const Heightfield field = roughFieldOnCells(cellM);
+    const HeightfieldTracer tracer(field);
+    const double s = cellM / 2.0;  // the scale of roughField's coordinates
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    const std::vector<glm::dvec3> origins = {
+        {5.1 * s, 4.2 * s, 60.0},
+        {5.1 * s, 4.2 * s, tracer.surfaceHeight(5.1 * s, 4.2 * s) + 1e-7},
+        {2.0 * s, 2.0 * s, field.at(1, 1)},
+        {7.7 * s, 3.3 * s, tracer.surfaceHeight(7.7 * s, 3.3 * s) - 1e-6},
+        {-4.0 * s, 30.0 * s, 10.0},
+        {8.0 * s, 6.0 * s, 25.0}};
+    constexpr int kLanes = HeightfieldTracer::kLanes;
+    int decided = 0, changed = 0;
+    for (const glm::dvec3& origin : origins) {
+      const glm::vec3 o(origin);  // the renderer's float origin and its fan
+      const HeightfieldTracer::Fan fan = tracer.fanFrom(glm::dvec3(o));
+      for (int packet = 0; packet < 600; ++packet) {
+        float dx[kLanes], dy[kLanes], dz[kLanes], tNear[kLanes];
+        for (int k = 0; k < kLanes; ++k) {
+          // Segments to points over, on and around the surface (the occlusion test's ends).
+          glm::dvec3 to(s * (8.0 + 10.0 * unit(rng)), s * (6.0 + 8.0 * unit(rng)), 0.0);
+          to.z = k % 3 == 0 ? tracer.surfaceHeight(to.x, to.y) + 0.01 * unit(rng)
+                            : 10.0 + 15.0 * unit(rng);
+          if (k % 7 == 0) to.x = o.x;
+          const glm::vec3 d(to - glm::dvec3(o));
+          dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
+          tNear[k] = k % 5 == 0 ? 0.0f : k % 5 == 1 ? 0.3f : 1e-6f;
+        }
+        const uint32_t mask = uint32_t(rng()) & 0xFFFFu;
+        for (double tFar :
+             {double(std::nextafter(float(1.0 - 1e-3), 0.0f)), 1.0, double(INFINITY)}) {
+          const uint32_t lanes = tracer.mayChangeSideLanes(fan, {dx, dy, dz, tNear, tFar, mask});
+          for (int k = 0; k < kLanes; ++k) {
+            const bool one = (mask >> k) & 1u
+                                 ? tracer.mayChangeSide(fan, {dx[k], dy[k], dz[k]}, tNear[k], tFar)
+                                 : false;
+            ASSERT_EQ(((lanes >> k) & 1u) != 0, one) << "cell " << cellM << " lane " << k;
+            decided += (mask >> k) & 1u;
+            changed += one;
+          }
+        }
+      }
+    }
+    // Both answers occur, so the comparison covered segments that cross and that do not.
+    EXPECT_GT(changed, decided / 20);
+    EXPECT_LT(changed, decided - decided / 20);
+  }
 }
 
 TEST(OcclusionBuffers, CallsOfOtherSizesAndOnOtherThreadsChangeNoMask) {
