@@ -5,10 +5,11 @@
 ///
 /// Determinism in parallel: every target pixel holds a 64-bit key
 ///   (positive float depth bits << 32) | source index
-/// and sources compete with an atomic min (compare-exchange loop). For positive floats the bit
-/// pattern orders like the value, so the nearest depth wins and equal depths go to the lowest
-/// source index — the same winner for any thread count or schedule. A second pass copies the
-/// winners' colours.
+/// and the lowest key wins. Bands of source rows compete serially, each in a key buffer of its
+/// own (no atomics), and the buffers are merged by the same minimum. For positive floats the
+/// bit pattern orders like the value, so the nearest depth wins and equal depths go to the
+/// lowest source index — the same winner for any band count, thread count or schedule. A
+/// second pass copies the winners' colours.
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -34,8 +35,9 @@ struct SplatResult {
   std::vector<float> rgb;        ///< 3 per target pixel; 0 in holes (empty if no rgb given)
   std::vector<uint8_t> covered;  ///< 1 where a source landed, 0 in holes
   std::vector<uint32_t> source;  ///< winning source pixel index, kNoSource in holes
-  /// Working memory of the z-test (one 64-bit key per target pixel), kept so a result reused
-  /// with splatInto() allocates nothing; its contents are meaningless between calls.
+  /// Working memory of the z-test (one 64-bit key per target pixel and source band, at most
+  /// four bands), kept so a result reused with splatInto() allocates nothing; its contents
+  /// are meaningless between calls.
   std::vector<uint64_t> scratchKeys;
   size_t holeCount() const;
 };

@@ -2,6 +2,7 @@
 // counts, the 2x2 footprint, holes and input checks.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <limits>
@@ -139,6 +140,57 @@ TEST(Splat, BitIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(one.covered, two.covered);
   EXPECT_EQ(one.rgb, two.rgb);
   EXPECT_GT(one.holeCount(), 0u);  // the flow converges, so the border empties
+}
+
+// The z-test by its definition, one source at a time: a target pixel shows the source of the
+// smallest depth landing on it, the lowest index among equal depths (2x2 footprint).
+std::vector<uint32_t> nearestSources(int w, int h, const FlowField& f,
+                                     const std::vector<float>& depth) {
+  std::vector<uint32_t> winner(size_t(w) * size_t(h), kNoSource);
+  for (int j = 0; j < f.height; ++j) {
+    for (int i = 0; i < f.width; ++i) {
+      const uint32_t s = uint32_t(j * f.width + i);
+      if (!(depth[s] > 0.0f)) continue;
+      const double x = i + 0.5 + double(f.u[s]), y = j + 0.5 + double(f.v[s]);
+      if (!(x >= 0 && x < w && y >= 0 && y < h)) continue;
+      for (int dy = 0; dy < 2 && int(y) + dy < h; ++dy) {
+        for (int dx = 0; dx < 2 && int(x) + dx < w; ++dx) {
+          uint32_t& t = winner[size_t(int(y) + dy) * size_t(w) + size_t(int(x) + dx)];
+          if (t == kNoSource || depth[s] < depth[t] || (depth[s] == depth[t] && s < t)) t = s;
+        }
+      }
+    }
+  }
+  return winner;
+}
+
+TEST(Splat, EveryBandCountGivesTheNearestSource) {
+  // The sources compete in bands of rows, one key buffer per band (at most one band per
+  // thread): 1 to 4 bands, and an odd height that no band count divides.
+  constexpr int kW = 67, kH = 53;
+  FlowField f = constantFlow(kW, kH, 0.0f, 0.0f);
+  std::vector<float> depth(kW * kH);
+  for (int j = 0; j < kH; ++j) {
+    for (int i = 0; i < kW; ++i) {
+      const size_t s = size_t(j * kW + i);
+      // Rows fold onto each other across band borders; a few equal depths tie.
+      f.u[s] = 0.5f * float(kW / 2 - i) + 0.29f * float((s * 13) % 5);
+      f.v[s] = float(kH / 3 - j) * ((j % 2) ? 0.9f : -0.6f);
+      depth[s] = (s % 13 == 0) ? kInf : (s % 17 == 0) ? -1.0f : 2.0f + float((s * 104729) % 7);
+    }
+  }
+  SplatOptions options;
+  options.footprint2x2 = true;
+  const std::vector<uint32_t> expected = nearestSources(kW, kH, f, depth);
+  size_t covered = 0;
+  for (uint32_t t : expected) covered += t != kNoSource;
+  ASSERT_GT(covered, size_t(kW * kH / 3));
+  for (int threads : {1, 2, 3, 4, 7}) {
+    tbb::task_arena arena(threads);
+    SplatResult r;
+    arena.execute([&] { r = splat(kW, kH, {}, f, depth, options); });
+    EXPECT_EQ(r.source, expected) << threads << " threads";
+  }
 }
 
 TEST(Splat, TwoByTwoFootprintFillsATwofoldStretchWithoutHoles) {
