@@ -7,8 +7,11 @@
 #include <warpcheck/raytrace/input_error.h>
 
 #include <CLI/CLI.hpp>
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -59,9 +62,19 @@ std::string subcommandNames(const CLI::App& app) {
   return names;
 }
 
+/// Keeps freed memory in the process for reuse. A run allocates and frees frame-sized buffers
+/// frame after frame; glibc by default maps each buffer above 128 KB afresh and returns the
+/// free top of the heap to the kernel, which then faults every page in again (a paper run:
+/// 127 000 page faults with the defaults, 85 000 with these; docs/performance.md).
+void keepFreedMemory() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest: buffers up to 32 MB from the heap
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  keepFreedMemory();
   CLI::App app{
       "warpcheck: exact ray-traced ground truth for image-based-rendering warps, and "
       "how far a warp is from it",
