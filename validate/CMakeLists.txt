@@ -8,7 +8,7 @@ warpcheck_library(validate HEADER_DIR validate
   SOURCES
     experiment.cpp experiment_runner.cpp gain.cpp metrics.cpp refresh_predictor.cpp
     run_metadata.cpp sequence.cpp validation.cpp warp.cpp image_metrics.cpp image_warp.cpp
-    covisibility.cpp phase_profile.cpp subprocess_warp.cpp plugin_warp.cpp
+    covisibility.cpp phase_profile.cpp subprocess_warp.cpp plugin_warp.cpp frame_depth_store.cpp
   PUBLIC warpcheck::flow
   PRIVATE OpenImageIO::OpenImageIO ${CMAKE_DL_LIBS})
 # The metrics pass (metrics.cpp): sqrt vectorises only without errno (no value changes), and the

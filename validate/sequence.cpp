@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <map>
 #include <optional>
 
 #include <warpcheck/flow/camera_path.h>
@@ -19,6 +18,7 @@
 #include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/raytrace/scene.h>
 #include <warpcheck/flow/splat.h>
+#include <warpcheck/validate/frame_depth_store.h>
 
 namespace warpcheck {
 
@@ -86,7 +86,7 @@ class SequenceRunner {
 
   /// Depth of every frame the run ray traced (bases and image-metric renders), kept for the
   /// longest-interval search when it is asked for: it then renders no frame a second time.
-  std::map<int, std::vector<float>>& frameDepths() { return frameDepths_; }
+  FrameDepthStore& frameDepths() { return frameDepths_; }
 
   SequenceResult run() {
     const int frames = int(path_.worldFromCamera.size());
@@ -245,11 +245,7 @@ class SequenceRunner {
   /// Keeps frame k's depth for the search, within kSearchDepthBudgetBytes: past it the search
   /// renders what it lacks, so a long high-resolution sequence does not hold every frame.
   void keepDepth(int k, const std::vector<float>& depth) {
-    if (!options_.searchLongestInterval) return;
-    const size_t bytes = depth.size() * sizeof(float);
-    if (keptDepthBytes_ + bytes > kSearchDepthBudgetBytes) return;
-    keptDepthBytes_ += bytes;
-    frameDepths_.emplace(k, depth);
+    if (options_.searchLongestInterval) frameDepths_.keep(k, depth);
   }
 
   /// Compares a user's flow for this (base, frame) pair with the ground truth, if one exists.
@@ -377,29 +373,27 @@ class SequenceRunner {
   IncrementalDepthImageWarp timingDi_;
   IncrementalLinearizedFlow timingLfIncremental_;
   MetricsScratch scratch_;
-  std::map<int, std::vector<float>> frameDepths_;
-  size_t keptDepthBytes_ = 0;
+  FrameDepthStore frameDepths_{kSearchDepthBudgetBytes};
 };
 
 /// Max per-frame total mean error of an open-loop run at interval N (early exit above
 /// `limit`), ground truth without occlusion rays: the `all` set does not depend on occlusion.
 double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int interval, double limit,
-                             std::map<int, std::vector<float>>& depthCache,
-                             PhaseProfile* profile) {
+                             FrameDepthStore& depthCache, PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   const Intrinsics& in = path.intrinsics;
   FlowField gt, lf;
   MetricsScratch scratch;
   double worst = 0;
   for (int base = 0; base < frames; base += interval) {
-    auto it = depthCache.find(base);
-    if (it == depthCache.end()) {
+    std::span<const float> depth = depthCache.find(base);
+    std::vector<float> rendered;  // a frame past the store's budget lives for this base only
+    if (depth.empty()) {
       ScopedPhase phase(profile, "search_render");
-      it = depthCache.emplace(base, render(scene, path.cameraAt(base), {.depthOnly = true}).depth)
-               .first;
+      rendered = render(scene, path.cameraAt(base), {.depthOnly = true}).depth;
+      depth = depthCache.keep(base, rendered) ? depthCache.find(base) : std::span(rendered);
     }
     ScopedPhase phase(profile, "search_flow_metrics");
-    const std::span<const float> depth = it->second;
     const LinearizedFlow lfParams =
         linearize(in, depth, linearizationPoint(commandedMotion(path, base), interval));
     for (int k = base + 1; k < std::min(base + interval, frames); ++k) {
@@ -420,8 +414,7 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
 /// longestIntervalUnder with a cache of frame depths (frame index -> depth) that it reads and
 /// fills.
 std::pair<int, bool> longestIntervalSearch(const Scene& scene, const CameraPath& path,
-                                           double thresholdPx,
-                                           std::map<int, std::vector<float>>& depthCache,
+                                           double thresholdPx, FrameDepthStore& depthCache,
                                            PhaseProfile* profile);
 
 }  // namespace
@@ -441,15 +434,14 @@ SequenceResult runSequence(const Scene& scene, const CameraPath& path, const Seq
 
 std::pair<int, bool> longestIntervalUnder(const Scene& scene, const CameraPath& path,
                                           double thresholdPx, PhaseProfile* profile) {
-  std::map<int, std::vector<float>> depthCache;
+  FrameDepthStore depthCache(kSearchDepthBudgetBytes);
   return longestIntervalSearch(scene, path, thresholdPx, depthCache, profile);
 }
 
 namespace {
 
 std::pair<int, bool> longestIntervalSearch(const Scene& scene, const CameraPath& path,
-                                           double thresholdPx,
-                                           std::map<int, std::vector<float>>& depthCache,
+                                           double thresholdPx, FrameDepthStore& depthCache,
                                            PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   auto passes = [&](int n) {

@@ -1,6 +1,7 @@
 warpcheck_test(test_metrics warpcheck::validate test_metrics.cpp)
 warpcheck_test(test_report warpcheck::report test_report.cpp)
 warpcheck_test(test_sequence warpcheck::validate test_sequence.cpp)
+warpcheck_test(test_frame_depth_store warpcheck::validate test_frame_depth_store.cpp)
 warpcheck_test(test_paper_small warpcheck::report test_paper_small.cpp)
 warpcheck_test(test_experiment warpcheck::validate test_experiment.cpp)
 warpcheck_test(test_csv_text warpcheck::report test_csv_text.cpp)
