@@ -430,6 +430,13 @@ constexpr size_t kSets = 2;   // all, noc
 // Pixel chunks per comparison for the histogram and gather passes: two, so that one comparison
 // alone also keeps two threads busy. The result does not depend on it.
 constexpr size_t kChunks = 2;
+// One histogram serves both sets: a bin's `all` count in the low 32 bits, its `noc` count in the
+// high 32 bits (≤ 2^26 pixels, no carry), so each pixel costs one increment instead of two.
+constexpr uint64_t kAllCount = 1, kNocCount = uint64_t(1) << 32;
+// The gather pass tests blocks of this many EPEs against the target bins' value intervals in a
+// loop the compiler vectorises; only a block with a hit is looked at pixel by pixel.
+constexpr size_t kGatherBlock = 16;
+constexpr size_t kMaxIntervals = kSets * kRanks;
 
 /// Nearest-rank percentile (the smallest value with at least P % of the values at or below
 /// it): rank ⌈P·N/100⌉ of the ascending order, computed in integers so no rounding enters.
@@ -449,6 +456,12 @@ struct Binning {
     if (bits > highest) return kDiscardBin;
     return bits == 0 ? 0 : 1 + size_t((bits - lowest) >> shift);
   }
+  /// The smallest and the largest value of bin b ≥ 1 (bit patterns order as the values).
+  std::pair<double, double> interval(size_t b) const {
+    const uint64_t first = lowest + (uint64_t(b - 1) << shift);
+    const uint64_t last = std::min(highest, first + ((uint64_t(1) << shift) - 1));
+    return {std::bit_cast<double>(first), std::bit_cast<double>(last)};
+  }
 };
 
 Binning binningFor(uint64_t lowestPositiveBits, double maxValue) {
@@ -463,12 +476,40 @@ struct RankInBin {
   size_t bin = 0, rank = 0;
 };
 
-RankInBin locateRank(const uint32_t* histogram, size_t rank) {
-  size_t below = 0;
-  for (size_t bin = 0;; ++bin) {
-    if (rank < below + histogram[bin]) return {bin, rank - below};
-    below += histogram[bin];
+/// The count of `set` in a packed bin.
+uint64_t setCount(uint64_t packed, size_t set) {
+  return set == 0 ? packed & 0xFFFFFFFFu : packed >> 32;
+}
+
+/// The bins of the ascending `ranks` in one scan of the cumulative counts.
+void locateRanks(const uint64_t* histogram, size_t set, const size_t (&ranks)[kRanks],
+                 RankInBin (&where)[kRanks]) {
+  size_t below = 0, q = 0;
+  for (size_t bin = 0; q < kRanks; ++bin) {
+    const size_t inBin = setCount(histogram[bin], set);
+    for (; q < kRanks && ranks[q] < below + inBin; ++q) where[q] = {bin, ranks[q] - below};
+    below += inBin;
   }
+}
+
+/// Value intervals of the bins to gather; an unused slot is empty (lo > hi: no value, not even
+/// NaN, falls in it).
+struct GatherIntervals {
+  double lo[kMaxIntervals], hi[kMaxIntervals];
+  GatherIntervals() {
+    std::fill(std::begin(lo), std::end(lo), std::numeric_limits<double>::infinity());
+    std::fill(std::begin(hi), std::end(hi), -std::numeric_limits<double>::infinity());
+  }
+};
+
+/// Whether any of the kGatherBlock values lies in one of the intervals; branch-free so that the
+/// compiler vectorises it.
+[[gnu::always_inline]] inline bool blockHits(const double* v, const GatherIntervals& in) {
+  uint64_t hit = 0;
+  for (size_t k = 0; k < kGatherBlock; ++k)
+    for (size_t r = 0; r < kMaxIntervals; ++r)
+      hit |= uint64_t((v[k] >= in.lo[r]) & (v[k] <= in.hi[r]));
+  return hit != 0;
 }
 
 /// One comparison's selection state between the passes.
@@ -476,6 +517,8 @@ struct Selection {
   FlowStats* stats[kSets] = {nullptr, nullptr};  ///< null: the set needs no percentiles
   Binning binning;
   RankInBin where[kSets][kRanks];
+  GatherIntervals intervals;
+  size_t intervalCount = 0;
   bool gather = false;
 };
 
@@ -485,16 +528,15 @@ class PercentileSelector {
                      MetricsScratch& s)
       : s_(s),
         count_(comparisons.size()),
-        width_(size_t(comparisons[0].reference->width)),
-        height_(size_t(comparisons[0].reference->height)),
         pixels_(comparisons[0].reference->pixelCount()),
+        isa_(activeVectorIsa()),
         selections_(count_) {
     for (size_t c = 0; c < count_; ++c) {
       if (!comparisons[c].percentiles || out[c].all.count == 0) continue;
       selections_[c].stats[0] = &out[c].all;
       if (out[c].noc.count > 0) selections_[c].stats[1] = &out[c].noc;
     }
-    s_.histograms.resize(count_ * kChunks * kSets * kBinSlots);
+    s_.histograms.resize(count_ * kChunks * kBinSlots);
     s_.binTargets.assign(count_ * kSets * kBinSlots, 0);
     s_.candidates.resize(count_ * kChunks * kSets * kRanks);
   }
@@ -521,63 +563,57 @@ class PercentileSelector {
   }
 
   size_t chunkBegin(size_t chunk) const { return pixels_ * chunk / kChunks; }
-  uint32_t* histogramOf(size_t c, size_t chunk, size_t set) {
-    return s_.histograms.data() + ((c * kChunks + chunk) * kSets + set) * kBinSlots;
+  uint64_t* histogramOf(size_t c, size_t chunk) {
+    return s_.histograms.data() + (c * kChunks + chunk) * kBinSlots;
   }
   uint8_t* targetsOf(size_t c, size_t set) {
     return s_.binTargets.data() + (c * kSets + set) * kBinSlots;
   }
-  /// f(epe, inNoc) for each pixel of the chunk; the binning discards the pixels not counted.
-  template <class F>
-  void forEachPixel(size_t c, size_t chunk, F&& f) const {
-    const double* epe = s_.epe.data() + c * pixels_;
-    const uint8_t* setCode = s_.setCode.data();
-    for (size_t idx = chunkBegin(chunk); idx < chunkBegin(chunk + 1); ++idx)
-      f(epe[idx], setCode[idx] == kAllAndNoc);
-  }
+  const double* epeOf(size_t c) const { return s_.epe.data() + c * pixels_; }
   std::vector<double>& candidatesOf(size_t c, size_t chunk, size_t set, size_t q) {
     return s_.candidates[((c * kChunks + chunk) * kSets + set) * kRanks + q];
   }
 
   void histogram(size_t c, size_t chunk) {
-    uint32_t* all = histogramOf(c, chunk, 0);
-    uint32_t* noc = histogramOf(c, chunk, 1);
-    std::fill(all, all + kBinSlots, 0u);
-    std::fill(noc, noc + kBinSlots, 0u);
+    uint64_t* h = histogramOf(c, chunk);
+    std::fill(h, h + kBinSlots, uint64_t(0));
     const Binning binning = selections_[c].binning;
-    forEachPixel(c, chunk, [&](double v, bool inNoc) {
-      const size_t bin = binning.bin(v);
-      ++all[bin];
-      noc[bin] += inNoc;
-    });
+    const double* epe = epeOf(c);
+    const uint8_t* setCode = s_.setCode.data();
+    for (size_t idx = chunkBegin(chunk); idx < chunkBegin(chunk + 1); ++idx)
+      h[binning.bin(epe[idx])] += kAllCount | (setCode[idx] == kAllAndNoc ? kNocCount : 0);
   }
 
   /// Merges the chunks' histograms and finds each rank's bin; a rank in the zero bin, or in a
-  /// bin of a single bit pattern, is known without selection.
+  /// bin of a single bit pattern, is known without selection. The other bins become the gather
+  /// pass's intervals.
   void locate(size_t c) {
     Selection& sel = selections_[c];
     if (sel.stats[0] == nullptr) return;
+    uint64_t* merged = histogramOf(c, 0);
+    for (size_t chunk = 1; chunk < kChunks; ++chunk) {
+      const uint64_t* h = histogramOf(c, chunk);
+      for (size_t k = 0; k < kBinSlots; ++k) merged[k] += h[k];
+    }
     for (size_t set = 0; set < kSets; ++set) {
       FlowStats* stats = sel.stats[set];
       if (stats == nullptr) continue;
-      uint32_t* merged = histogramOf(c, 0, set);
-      for (size_t chunk = 1; chunk < kChunks; ++chunk) {
-        const uint32_t* h = histogramOf(c, chunk, set);
-        for (size_t k = 0; k < kBinSlots; ++k) merged[k] += h[k];
-      }
       const size_t n = stats->count;
       const size_t ranks[kRanks] = {nearestRankIndex(50, n), nearestRankIndex(95, n),
                                     nearestRankIndex(99, n)};
       double* results[kRanks] = {&stats->p50Px, &stats->p95Px, &stats->p99Px};
+      locateRanks(merged, set, ranks, sel.where[set]);
       for (size_t q = 0; q < kRanks; ++q) {
-        const RankInBin w = locateRank(merged, ranks[q]);
-        sel.where[set][q] = w;
+        const RankInBin w = sel.where[set][q];
         if (w.bin == 0) {
           *results[q] = 0.0;
         } else if (sel.binning.shift == 0) {
           *results[q] = std::bit_cast<double>(sel.binning.lowest + (w.bin - 1));
         } else if (targetsOf(c, set)[w.bin] == 0) {
           targetsOf(c, set)[w.bin] = uint8_t(q + 1);  // the first rank in the bin gathers
+          std::tie(sel.intervals.lo[sel.intervalCount], sel.intervals.hi[sel.intervalCount]) =
+              sel.binning.interval(w.bin);
+          ++sel.intervalCount;
           sel.gather = true;
         }
       }
@@ -585,19 +621,36 @@ class PercentileSelector {
   }
 
   void gather(size_t c, size_t chunk) {
-    if (!selections_[c].gather) return;
+    const Selection& sel = selections_[c];
+    if (!sel.gather) return;
     for (size_t set = 0; set < kSets; ++set)
       for (size_t q = 0; q < kRanks; ++q) candidatesOf(c, chunk, set, q).clear();
+    const double* epe = epeOf(c);
+    const size_t begin = chunkBegin(chunk), end = chunkBegin(chunk + 1);
+    const size_t blocks = (end - begin) / kGatherBlock;
+    const auto block = [&](int b) __attribute__((always_inline)) {
+      const size_t first = begin + size_t(b) * kGatherBlock;
+      if (blockHits(epe + first, sel.intervals)) [[unlikely]]
+        gatherPixels(c, chunk, first, first + kGatherBlock);
+    };
+    detail::rowsWith(isa_, block, 0, int(blocks));
+    gatherPixels(c, chunk, begin + blocks * kGatherBlock, end);
+  }
+
+  /// The pixels of [begin, end) whose bin holds a rank into that rank's candidates.
+  void gatherPixels(size_t c, size_t chunk, size_t begin, size_t end) {
     const uint8_t* allTargets = targetsOf(c, 0);
     const uint8_t* nocTargets = targetsOf(c, 1);
     const Binning binning = selections_[c].binning;
-    forEachPixel(c, chunk, [&](double v, bool inNoc) {
+    const double* epe = epeOf(c);
+    const uint8_t* setCode = s_.setCode.data();
+    for (size_t idx = begin; idx < end; ++idx) {
+      const double v = epe[idx];
       const size_t bin = binning.bin(v);
-      if (const uint8_t t = allTargets[bin]) [[unlikely]]
-        candidatesOf(c, chunk, 0, t - 1u).push_back(v);
-      if (const uint8_t t = inNoc ? nocTargets[bin] : 0) [[unlikely]]
+      if (const uint8_t t = allTargets[bin]) candidatesOf(c, chunk, 0, t - 1u).push_back(v);
+      if (const uint8_t t = setCode[idx] == kAllAndNoc ? nocTargets[bin] : 0)
         candidatesOf(c, chunk, 1, t - 1u).push_back(v);
-    });
+    }
   }
 
   /// nth_element within the bin holding each rank, on the candidates of every chunk.
@@ -628,7 +681,8 @@ class PercentileSelector {
   }
 
   MetricsScratch& s_;
-  size_t count_, width_, height_, pixels_;
+  size_t count_, pixels_;
+  VectorIsa isa_;
   std::vector<Selection> selections_;
 };
 
