@@ -433,10 +433,13 @@ constexpr size_t kChunks = 2;
 // One histogram serves both sets: a bin's `all` count in the low 32 bits, its `noc` count in the
 // high 32 bits (≤ 2^26 pixels, no carry), so each pixel costs one increment instead of two.
 constexpr uint64_t kAllCount = 1, kNocCount = uint64_t(1) << 32;
-// The gather pass tests blocks of this many EPEs against the target bins' value intervals in a
-// loop the compiler vectorises; only a block with a hit is looked at pixel by pixel.
-constexpr size_t kGatherBlock = 16;
-constexpr size_t kMaxIntervals = kSets * kRanks;
+// Each pixel's bin is computed once, in a loop the compiler vectorises, and kept as a 16-bit key
+// (the bin, 13 bits, and whether the pixel is in `noc`); the histogram and the gather read keys.
+constexpr uint16_t kNocKey = 0x8000, kBinOfKey = 0x1FFF;
+static_assert(kDiscardBin <= kBinOfKey);
+// Keys per step of the vectorised loops (the gather looks pixel by pixel only into a block
+// holding a target key).
+constexpr size_t kKeyBlock = 32;
 
 /// Nearest-rank percentile (the smallest value with at least P % of the values at or below
 /// it): rank ⌈P·N/100⌉ of the ascending order, computed in integers so no rounding enters.
@@ -456,11 +459,12 @@ struct Binning {
     if (bits > highest) return kDiscardBin;
     return bits == 0 ? 0 : 1 + size_t((bits - lowest) >> shift);
   }
-  /// The smallest and the largest value of bin b ≥ 1 (bit patterns order as the values).
-  std::pair<double, double> interval(size_t b) const {
-    const uint64_t first = lowest + (uint64_t(b - 1) << shift);
-    const uint64_t last = std::min(highest, first + ((uint64_t(1) << shift) - 1));
-    return {std::bit_cast<double>(first), std::bit_cast<double>(last)};
+  /// bin() without a branch, for the vectorised key loop.
+  [[gnu::always_inline]] uint16_t key(double v, bool inNoc) const {
+    const uint64_t bits = std::bit_cast<uint64_t>(v);
+    const uint64_t inRange = 1 + ((bits - lowest) >> shift);
+    const uint64_t b = bits > highest ? kDiscardBin : bits == 0 ? 0 : inRange;
+    return uint16_t(b | (inNoc ? kNocKey : 0));
   }
 };
 
@@ -492,23 +496,26 @@ void locateRanks(const uint64_t* histogram, size_t set, const size_t (&ranks)[kR
   }
 }
 
-/// Value intervals of the bins to gather; an unused slot is empty (lo > hi: no value, not even
-/// NaN, falls in it).
-struct GatherIntervals {
-  double lo[kMaxIntervals], hi[kMaxIntervals];
-  GatherIntervals() {
-    std::fill(std::begin(lo), std::end(lo), std::numeric_limits<double>::infinity());
-    std::fill(std::begin(hi), std::end(hi), -std::numeric_limits<double>::infinity());
+/// The keys the gather pass looks for: per set the bins of its ranks (a slot no key can hold
+/// when unused). An `all` target matches the bin whatever the noc flag, a `noc` one only with it.
+struct GatherTargets {
+  uint16_t all[kRanks], noc[kRanks];
+  GatherTargets() {
+    std::fill(std::begin(all), std::end(all), uint16_t(0xFFFF));
+    std::fill(std::begin(noc), std::end(noc), uint16_t(0xFFFF));
   }
 };
 
-/// Whether any of the kGatherBlock values lies in one of the intervals; branch-free so that the
-/// compiler vectorises it.
-[[gnu::always_inline]] inline bool blockHits(const double* v, const GatherIntervals& in) {
-  uint64_t hit = 0;
-  for (size_t k = 0; k < kGatherBlock; ++k)
-    for (size_t r = 0; r < kMaxIntervals; ++r)
-      hit |= uint64_t((v[k] >= in.lo[r]) & (v[k] <= in.hi[r]));
+/// Whether any of the kKeyBlock keys is a target; branch-free so that the compiler vectorises it.
+/// The targets are copied first: the keys could otherwise alias them and block the vectoriser.
+[[gnu::always_inline]] inline bool blockHits(const uint16_t* keys, const GatherTargets& targets) {
+  const GatherTargets t = targets;
+  uint16_t hit = 0;
+  for (size_t k = 0; k < kKeyBlock; ++k) {
+    const uint16_t key = keys[k], bin = key & kBinOfKey;
+    hit |= uint16_t((bin == t.all[0]) | (bin == t.all[1]) | (bin == t.all[2]) |
+                    (key == t.noc[0]) | (key == t.noc[1]) | (key == t.noc[2]));
+  }
   return hit != 0;
 }
 
@@ -517,8 +524,8 @@ struct Selection {
   FlowStats* stats[kSets] = {nullptr, nullptr};  ///< null: the set needs no percentiles
   Binning binning;
   RankInBin where[kSets][kRanks];
-  GatherIntervals intervals;
-  size_t intervalCount = 0;
+  GatherTargets targets;
+  size_t targetCount[kSets] = {0, 0};
   bool gather = false;
 };
 
@@ -536,7 +543,8 @@ class PercentileSelector {
       selections_[c].stats[0] = &out[c].all;
       if (out[c].noc.count > 0) selections_[c].stats[1] = &out[c].noc;
     }
-    s_.histograms.resize(count_ * kChunks * kBinSlots);
+    s_.histograms.resize(2 * count_ * kChunks * kBinSlots);  // the second half: odd pixels
+    s_.binKeys.resize(count_ * pixels_);
     s_.binTargets.assign(count_ * kSets * kBinSlots, 0);
     s_.candidates.resize(count_ * kChunks * kSets * kRanks);
   }
@@ -570,18 +578,52 @@ class PercentileSelector {
     return s_.binTargets.data() + (c * kSets + set) * kBinSlots;
   }
   const double* epeOf(size_t c) const { return s_.epe.data() + c * pixels_; }
+  uint16_t* keysOf(size_t c) { return s_.binKeys.data() + c * pixels_; }
   std::vector<double>& candidatesOf(size_t c, size_t chunk, size_t set, size_t q) {
     return s_.candidates[((c * kChunks + chunk) * kSets + set) * kRanks + q];
   }
 
   void histogram(size_t c, size_t chunk) {
+    const size_t begin = chunkBegin(chunk), end = chunkBegin(chunk + 1);
+    writeKeys(c, begin, end);
     uint64_t* h = histogramOf(c, chunk);
     std::fill(h, h + kBinSlots, uint64_t(0));
+    const uint16_t* keys = keysOf(c);
+    // Neighbouring pixels often share a bin: two copies, for even and odd pixels, halve the
+    // chains of increments of one counter (each waits for the previous store).
+    uint64_t* odd = histogramOf(c, chunk) + count_ * kChunks * kBinSlots;
+    std::fill(odd, odd + kBinSlots, uint64_t(0));
+    const auto add = [&](uint64_t* into, uint16_t key) __attribute__((always_inline)) {
+      into[key & kBinOfKey] += kAllCount | (key & kNocKey ? kNocCount : 0);
+    };
+    size_t idx = begin;
+    for (; idx + 1 < end; idx += 2) {
+      add(h, keys[idx]);
+      add(odd, keys[idx + 1]);
+    }
+    if (idx < end) add(h, keys[idx]);
+    for (size_t k = 0; k < kBinSlots; ++k) h[k] += odd[k];
+  }
+
+  /// Every pixel's key of [begin, end), vectorised in blocks of kKeyBlock.
+  void writeKeys(size_t c, size_t begin, size_t end) {
     const Binning binning = selections_[c].binning;
     const double* epe = epeOf(c);
     const uint8_t* setCode = s_.setCode.data();
-    for (size_t idx = chunkBegin(chunk); idx < chunkBegin(chunk + 1); ++idx)
-      h[binning.bin(epe[idx])] += kAllCount | (setCode[idx] == kAllAndNoc ? kNocCount : 0);
+    uint16_t* keys = keysOf(c);
+    const auto block = [&](size_t first, size_t last) __attribute__((always_inline)) {
+      for (size_t idx = first; idx < last; ++idx)
+        keys[idx] = binning.key(epe[idx], setCode[idx] == kAllAndNoc);
+    };
+    const size_t blocks = (end - begin) / kKeyBlock;
+    detail::rowsWith(
+        isa_,
+        [&](int b) __attribute__((always_inline)) {
+          const size_t first = begin + size_t(b) * kKeyBlock;
+          block(first, first + kKeyBlock);
+        },
+        0, int(blocks));
+    block(begin + blocks * kKeyBlock, end);
   }
 
   /// Merges the chunks' histograms and finds each rank's bin; a rank in the zero bin, or in a
@@ -611,9 +653,8 @@ class PercentileSelector {
           *results[q] = std::bit_cast<double>(sel.binning.lowest + (w.bin - 1));
         } else if (targetsOf(c, set)[w.bin] == 0) {
           targetsOf(c, set)[w.bin] = uint8_t(q + 1);  // the first rank in the bin gathers
-          std::tie(sel.intervals.lo[sel.intervalCount], sel.intervals.hi[sel.intervalCount]) =
-              sel.binning.interval(w.bin);
-          ++sel.intervalCount;
+          uint16_t* slots = set == 0 ? sel.targets.all : sel.targets.noc;
+          slots[sel.targetCount[set]++] = uint16_t(w.bin | (set == 0 ? 0 : kNocKey));
           sel.gather = true;
         }
       }
@@ -625,31 +666,29 @@ class PercentileSelector {
     if (!sel.gather) return;
     for (size_t set = 0; set < kSets; ++set)
       for (size_t q = 0; q < kRanks; ++q) candidatesOf(c, chunk, set, q).clear();
-    const double* epe = epeOf(c);
+    const uint16_t* keys = keysOf(c);
     const size_t begin = chunkBegin(chunk), end = chunkBegin(chunk + 1);
-    const size_t blocks = (end - begin) / kGatherBlock;
+    const size_t blocks = (end - begin) / kKeyBlock;
     const auto block = [&](int b) __attribute__((always_inline)) {
-      const size_t first = begin + size_t(b) * kGatherBlock;
-      if (blockHits(epe + first, sel.intervals)) [[unlikely]]
-        gatherPixels(c, chunk, first, first + kGatherBlock);
+      const size_t first = begin + size_t(b) * kKeyBlock;
+      if (blockHits(keys + first, sel.targets)) [[unlikely]]
+        gatherPixels(c, chunk, first, first + kKeyBlock);
     };
     detail::rowsWith(isa_, block, 0, int(blocks));
-    gatherPixels(c, chunk, begin + blocks * kGatherBlock, end);
+    gatherPixels(c, chunk, begin + blocks * kKeyBlock, end);
   }
 
   /// The pixels of [begin, end) whose bin holds a rank into that rank's candidates.
   void gatherPixels(size_t c, size_t chunk, size_t begin, size_t end) {
     const uint8_t* allTargets = targetsOf(c, 0);
     const uint8_t* nocTargets = targetsOf(c, 1);
-    const Binning binning = selections_[c].binning;
     const double* epe = epeOf(c);
-    const uint8_t* setCode = s_.setCode.data();
+    const uint16_t* keys = keysOf(c);
     for (size_t idx = begin; idx < end; ++idx) {
-      const double v = epe[idx];
-      const size_t bin = binning.bin(v);
-      if (const uint8_t t = allTargets[bin]) candidatesOf(c, chunk, 0, t - 1u).push_back(v);
-      if (const uint8_t t = setCode[idx] == kAllAndNoc ? nocTargets[bin] : 0)
-        candidatesOf(c, chunk, 1, t - 1u).push_back(v);
+      const uint16_t key = keys[idx], bin = key & kBinOfKey;
+      if (const uint8_t t = allTargets[bin]) candidatesOf(c, chunk, 0, t - 1u).push_back(epe[idx]);
+      if (const uint8_t t = key & kNocKey ? nocTargets[bin] : 0)
+        candidatesOf(c, chunk, 1, t - 1u).push_back(epe[idx]);
     }
   }
 

@@ -86,6 +86,7 @@ struct MetricsScratch {
   std::vector<detail::RowClasses> rowClasses;   ///< per row
   std::vector<uint64_t> lowestPositiveBits;     ///< per comparison: the percentiles' bin range
   std::vector<uint64_t> histograms;  ///< per comparison and pixel chunk: `all` | `noc` << 32
+  std::vector<uint16_t> binKeys;     ///< per comparison and pixel: the percentile bin | noc flag
   std::vector<uint8_t> binTargets;  ///< per comparison, set and bin: 1 + the rank gathered there
   std::vector<std::vector<double>> candidates;  ///< the values of the bins holding the ranks
 };
