@@ -1,6 +1,7 @@
 # warpcheck::flow — camera paths, motion, ground truth, depth-image warp, linearized flow,
-# splatting, flow file I/O. flow_formats.h and vector_rows.h are internal (not installed):
-# the per-format entry points behind flow_io.h, and the per-ISA row loops.
+# splatting, flow file I/O. flow_formats.h, vector_rows.h and linearized_rows.h are internal (not
+# installed): the per-format entry points behind flow_io.h, the per-ISA row loops, and one row of
+# the linearized flow for the metrics that evaluate it on the fly.
 warpcheck_library(flow HEADER_DIR flow
   HEADERS
     camera_path.h commanded_motion.h dataset.h depth_image_warp.h flow_field.h flow_io.h

@@ -14,6 +14,7 @@
 #include <immintrin.h>
 #endif
 
+#include <warpcheck/flow/linearized_rows.h>  // internal to the source tree, like vector_rows.h
 #include <warpcheck/flow/vector_rows.h>  // the per-ISA row loops (internal to the source tree)
 #include <warpcheck/raytrace/input_error.h>
 
@@ -784,36 +785,76 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
 
 namespace {
 
-/// The `all` set's sum of EPEs over one row, in pixel order, with processRow's set rule and
-/// finiteness tests; -1 in `badMask` marks a valid row.
+/// One row's share of the `all` set's mean end-point error; badMaskIndex ≥ 0 marks a mask value
+/// outside 0..4.
 struct RowSum {
   double sum = 0;
   size_t count = 0;
   long long badMaskIndex = -1;
 };
 
-RowSum rowSumAll(int j, const FlowField& truth, const FlowField& estimate,
-                 std::span<const float> baseDepth) {
-  RowSum row;
-  const size_t begin = size_t(j) * size_t(truth.width);
-  for (size_t idx = begin; idx < begin + size_t(truth.width); ++idx) {
-    const uint8_t raw = truth.mask[idx];
-    if (raw > uint8_t(PixelClass::Sky)) {
-      if (row.badMaskIndex < 0) row.badMaskIndex = (long long)idx;
-      continue;
-    }
-    const auto cls = PixelClass(raw);
-    if (!std::isfinite(baseDepth[idx]) || cls == PixelClass::Behind || cls == PixelClass::Sky)
-      continue;
-    const double ut = truth.u[idx], vt = truth.v[idx];
-    const double ue = estimate.u[idx], ve = estimate.v[idx];
-    if (!std::isfinite(ut) || !std::isfinite(vt) || !std::isfinite(ue) || !std::isfinite(ve))
-      continue;
-    const double du = ue - ut, dv = ve - vt;
-    row.sum += std::sqrt(du * du + dv * dv);
-    ++row.count;
+/// The `all` set's EPE terms of a row into `terms` (the EPE where the pixel is counted, +0
+/// elsewhere: a sum of non-negative terms is never −0, so +0 leaves it unchanged), with
+/// compareFlows' set rule and finiteness tests, branch-free for the vectoriser; then their sum
+/// serially in pixel order — the additions of compareFlows' `all` sum, in its order.
+[[gnu::always_inline]] inline RowSum rowSumAll(size_t begin, size_t width, const FlowField& truth,
+                                              const float* ue, const float* ve,
+                                              std::span<const float> baseDepth, double* terms) {
+  const float *ut = truth.u.data() + begin, *vt = truth.v.data() + begin;
+  const uint8_t* mask = truth.mask.data() + begin;
+  const float* depth = baseDepth.data() + begin;
+  size_t count = 0;
+  bool badMask = false;
+  for (size_t i = 0; i < width; ++i) {
+    // `all`: a mask value below Behind (visible, occluded, out of frame) and a finite depth.
+    const bool inAll = (mask[i] < uint8_t(PixelClass::Behind)) & isFinite(depth[i]);
+    const bool counted = inAll & isFinite(ut[i]) & isFinite(vt[i]) & isFinite(ue[i]) &
+                         isFinite(ve[i]);
+    const double du = double(ue[i]) - double(ut[i]), dv = double(ve[i]) - double(vt[i]);
+    terms[i] = counted ? std::sqrt(du * du + dv * dv) : 0.0;
+    count += counted;
+    badMask |= mask[i] > uint8_t(PixelClass::Sky);
   }
+  RowSum row;
+  row.count = count;
+  for (size_t i = 0; i < width; ++i) row.sum += terms[i];
+  if (badMask)
+    for (size_t i = 0; i < width && row.badMaskIndex < 0; ++i)
+      if (mask[i] > uint8_t(PixelClass::Sky)) row.badMaskIndex = (long long)(begin + i);
   return row;
+}
+
+/// The `all` set's mean end-point error of `truth` against the estimate whose row j
+/// estimateRow(j, u, v) returns as (u, v) pointers, filling the row buffers u, v if it needs
+/// them. Row partials summed serially in row order, exactly as compareFlows does.
+template <class EstimateRow>
+double meanEndpointErrorAllOf(const FlowField& truth, std::span<const float> baseDepth,
+                              MetricsScratch& s, const EstimateRow& estimateRow) {
+  const size_t width = size_t(truth.width), height = size_t(truth.height);
+  s.rows.resize(height);  // only .all.sum, .all.count and .all.maxIndex (the bad mask) used
+  const VectorIsa isa = activeVectorIsa();
+  tbb::parallel_for(tbb::blocked_range<int>(0, int(height)), [&](const tbb::blocked_range<int>& r) {
+    std::vector<double> terms(width);
+    std::vector<float> u(width), v(width);
+    const auto row = [&](int j) __attribute__((always_inline)) {
+      const auto [ue, ve] = estimateRow(j, u.data(), v.data());
+      const RowSum sum =
+          rowSumAll(size_t(j) * width, width, truth, ue, ve, baseDepth, terms.data());
+      detail::SetPartial& p = s.rows[size_t(j)].all;
+      p.sum = sum.sum;
+      p.count = sum.count;
+      p.maxIndex = sum.badMaskIndex;
+    };
+    detail::rowsWith(isa, row, r.begin(), r.end());
+  });
+  double sum = 0;
+  size_t count = 0;
+  for (const detail::ComparisonPartial& row : std::span(s.rows).first(height)) {
+    if (row.all.maxIndex >= 0) throwBadMask(truth.width, truth.mask, row.all.maxIndex);
+    sum += row.all.sum;
+    count += row.all.count;
+  }
+  return count == 0 ? kNaN : sum / double(count);
 }
 
 }  // namespace
@@ -821,27 +862,35 @@ RowSum rowSumAll(int j, const FlowField& truth, const FlowField& estimate,
 double meanEndpointErrorAll(const FlowField& truth, const FlowField& estimate,
                             std::span<const float> baseDepth, MetricsScratch& s) {
   validateInputs(truth, estimate, baseDepth, truth.mask);
-  const int height = truth.height;
-  // Row partials in the scratch's row slots (only .all.sum/.count used), summed serially in
-  // row order exactly as compareFlows does: the same double additions in the same order.
-  s.rows.resize(size_t(height));
-  std::vector<long long> badMask(size_t(height), -1);
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
-    for (int j = r.begin(); j < r.end(); ++j) {
-      const RowSum row = rowSumAll(j, truth, estimate, baseDepth);
-      s.rows[size_t(j)].all.sum = row.sum;
-      s.rows[size_t(j)].all.count = row.count;
-      badMask[size_t(j)] = row.badMaskIndex;
-    }
-  });
-  double sum = 0;
-  size_t count = 0;
-  for (size_t j = 0; j < size_t(height); ++j) {
-    if (badMask[j] >= 0) throwBadMask(truth.width, truth.mask, badMask[j]);
-    sum += s.rows[j].all.sum;
-    count += s.rows[j].all.count;
-  }
-  return count == 0 ? kNaN : sum / double(count);
+  const size_t width = size_t(truth.width);
+  return meanEndpointErrorAllOf(
+      truth, baseDepth, s, [&](int j, float*, float*) __attribute__((always_inline)) {
+        const size_t begin = size_t(j) * width;
+        return std::pair(estimate.u.data() + begin, estimate.v.data() + begin);
+      });
+}
+
+double meanEndpointErrorAllLinearized(const FlowField& truth, const LinearizedFlow& lf,
+                                      const Motion& p, std::span<const float> baseDepth,
+                                      MetricsScratch& s) {
+  validateInputs(truth, truth, baseDepth, truth.mask);  // the truth's own sizes
+  if (lf.intrinsics.width != truth.width || lf.intrinsics.height != truth.height ||
+      lf.pixelCount() != truth.pixelCount())
+    throw InputError("", "linearized flow",
+                     "size " + std::to_string(lf.intrinsics.width) + "x" +
+                         std::to_string(lf.intrinsics.height) + " differs from the truth's " +
+                         std::to_string(truth.width) + "x" + std::to_string(truth.height));
+  float m[6];
+  detail::toFloat(p, m);
+  const size_t width = size_t(truth.width);
+  return meanEndpointErrorAllOf(
+      truth, baseDepth, s, [&](int j, float* u, float* v) __attribute__((always_inline)) {
+        const size_t begin = size_t(j) * width;
+        // evaluate()'s row, the same floats, into the row buffers instead of a flow field.
+        detail::evaluateRow(lf, begin, truth.width, m, lf.opx.data() + begin,
+                            lf.opy.data() + begin, u, v);
+        return std::pair<const float*, const float*>(u, v);
+      });
 }
 
 std::vector<std::pair<std::string, double>> statColumns(const FlowStats& st) {

@@ -18,6 +18,9 @@
 
 namespace warpcheck {
 
+struct LinearizedFlow;
+struct Motion;
+
 /// Statistics of the endpoint errors of one pixel set (docs/design.md §4). Every `_px` value is in
 /// pixels; `_frac` values are shares of `count`. With count == 0 every statistic is NaN and
 /// max_i = max_j = -1.
@@ -131,6 +134,15 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
 /// Throws InputError as compareFlows does.
 double meanEndpointErrorAll(const FlowField& truth, const FlowField& estimate,
                             std::span<const float> baseDepth, MetricsScratch& scratch);
+
+/// meanEndpointErrorAll(truth, F, baseDepth) with F = evaluate(lf, p), bit for bit, without
+/// writing F: each row of the linearized flow is evaluated into a row buffer (the same floats as
+/// evaluate()) and its end-point errors summed at once. For the longest-interval search, which
+/// needs only this mean of each frame. Throws InputError as meanEndpointErrorAll does, and when
+/// lf's size differs from the truth's.
+double meanEndpointErrorAllLinearized(const FlowField& truth, const LinearizedFlow& lf,
+                                      const Motion& p, std::span<const float> baseDepth,
+                                      MetricsScratch& scratch);
 
 /// The statistic names of the CSV contract, in column order (docs/design.md §5).
 inline constexpr std::string_view kStatNames[] = {

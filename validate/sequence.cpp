@@ -388,7 +388,7 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
                              PhaseProfile* profile) {
   const int frames = int(path.worldFromCamera.size());
   const Intrinsics& in = path.intrinsics;
-  FlowField gt, lf;
+  FlowField gt;
   MetricsScratch scratch;
   double worst = 0;
   for (int base = 0; base < frames; base += interval) {
@@ -407,9 +407,9 @@ double maxTotalErrorOpenLoop(const Scene& scene, const CameraPath& path, int int
       groundTruthFlow(
           in, depth,
           targetFromBase(path.worldFromCamera[size_t(base)], path.worldFromCamera[size_t(k)]), gt);
-      evaluate(lfParams, p, lf);
-      // Only the all-set mean is used: the same sums as compareFlows, nothing else.
-      const double m = meanEndpointErrorAll(gt, lf, depth, scratch);
+      // Only the all-set mean is used: the same sums as compareFlows, nothing else, with the
+      // linearized flow evaluated row by row inside the pass instead of written out.
+      const double m = meanEndpointErrorAllLinearized(gt, lfParams, p, depth, scratch);
       if (std::isfinite(m)) worst = std::max(worst, m);
       if (worst > limit) return worst;
     }

@@ -15,9 +15,11 @@
 #include <warpcheck/validate/experiment_runner.h>
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/flow/ground_truth.h>
 #include <warpcheck/flow/linearized_flow.h>
 #include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/raytrace/scene.h>
+#include <warpcheck/validate/metrics.h>
 #include <warpcheck/validate/sequence.h>
 
 namespace warpcheck {
@@ -318,6 +320,44 @@ TEST_F(SequenceTest, SearchInsideARunReusesItsDepthsAndAgreesWithTheStandaloneSe
   EXPECT_EQ(r.longestIntervalUnderThreshold, n);
   EXPECT_EQ(r.longestIntervalCapped, capped);
   for (const PhaseTime& t : profile.phases()) EXPECT_NE(t.name, "search_render");
+}
+
+TEST_F(SequenceTest, FusedSearchMeanEqualsTheMeanOfTheEvaluatedLinearizedFlow) {
+  // The search's statistic, meanEndpointErrorAllLinearized, evaluates the linearized flow row by
+  // row inside its pass; it must give the mean of the written-out flow bit for bit, and that of
+  // compareFlows, on real frames (the Full flyby: every motion component, sky, out-of-frame
+  // pixels) and on one and two threads.
+  const CameraPath p = path("full", 160, 12);
+  const Frame base = render(*scene_, p.cameraAt(0), {.depthOnly = true});
+  const LinearizedFlow lin = linearize(p.intrinsics, base.depth, relativeMotion(p, 0, 5));
+  MetricsScratch scratch;
+  int compared = 0;
+  for (int k : {1, 5, 11}) {
+    FlowField gt, lf;
+    groundTruthFlow(p.intrinsics, base.depth,
+                    targetFromBase(p.worldFromCamera[0], p.worldFromCamera[size_t(k)]), gt);
+    const Motion pk = relativeMotion(p, 0, k);
+    evaluate(lin, pk, lf);
+    const double written = meanEndpointErrorAll(gt, lf, base.depth, scratch);
+    const double full = compareFlows(gt, lf, base.depth).all.meanPx;
+    ASSERT_TRUE(std::isfinite(written) && written > 0) << "frame " << k;
+    for (int threads : {1, 2}) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+      const double fused = meanEndpointErrorAllLinearized(gt, lin, pk, base.depth, scratch);
+      EXPECT_EQ(0, std::memcmp(&fused, &written, sizeof(double))) << "frame " << k;
+      EXPECT_EQ(0, std::memcmp(&fused, &full, sizeof(double))) << "frame " << k;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 6);
+  // A linearized flow of another size is refused.
+  const LinearizedFlow small = linearize(
+      Intrinsics::fromFocal(80, 60, p.intrinsics.fx / 2),
+      std::vector<float>(80 * 60, 10.0f), Motion());
+  FlowField gt;
+  groundTruthFlow(p.intrinsics, base.depth, glm::dmat4(1.0), gt);
+  EXPECT_THROW(meanEndpointErrorAllLinearized(gt, small, Motion(), base.depth, scratch),
+               InputError);
 }
 
 std::string writeTemp(const std::string& name, const std::string& text) {
