@@ -301,15 +301,23 @@ template <bool kAngle>
   }
 }
 
-/// Per-range row buffers (one TBB range at a time).
+/// Row buffers, one set per thread and reused across ranges and calls: allocating them per TBB
+/// range cost about 8 % of a 320-wide frame's pass. A row writes them before it reads them, so
+/// nothing carries from one row (or call) to the next.
 struct RowBuffers {
   std::vector<double> epeAll, epeNoc, angleAll, angleNoc;
-  explicit RowBuffers(size_t width)
-      : epeAll(width),
-        epeNoc(width),
-        angleAll((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0),
-        angleNoc(width) {}
-  RowTerms terms() { return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()}; }
+  RowTerms terms(size_t width) {
+    epeAll.resize(width);
+    epeNoc.resize(width);
+    // Padded to whole libmvec calls; the padding lanes' angles are computed and never summed.
+    angleAll.resize((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0);
+    angleNoc.resize(width);
+    return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()};
+  }
+  static RowBuffers& ofThisThread() {
+    thread_local RowBuffers buffers;
+    return buffers;
+  }
 };
 
 /// The whole pass: every row's classes and, per comparison, its partial sums and EPEs.
@@ -321,8 +329,8 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
   const AcosDegreesFunction acosDegrees = acosDegreesFunction(isa);
   tbb::parallel_for(
       tbb::blocked_range<int>(0, frame.height), [&](const tbb::blocked_range<int>& r) {
-        RowBuffers buf(width);
-        const RowTerms t = buf.terms();
+        RowBuffers& buf = RowBuffers::ofThisThread();
+        const RowTerms t = buf.terms(width);
         const auto row = [&](int j) __attribute__((always_inline)) {
           const size_t begin = size_t(j) * width;
           uint8_t* setCode = s.setCode.data() + begin;
@@ -794,35 +802,72 @@ struct RowSum {
 };
 
 /// The `all` set's EPE terms of a row into `terms` (the EPE where the pixel is counted, +0
-/// elsewhere: a sum of non-negative terms is never −0, so +0 leaves it unchanged), with
-/// compareFlows' set rule and finiteness tests, branch-free for the vectoriser; then their sum
-/// serially in pixel order — the additions of compareFlows' `all` sum, in its order.
-[[gnu::always_inline]] inline RowSum rowSumAll(size_t begin, size_t width, const FlowField& truth,
-                                              const float* ue, const float* ve,
-                                              std::span<const float> baseDepth, double* terms) {
+/// elsewhere: a sum of non-negative terms is never −0, so +0 leaves it unchanged) and its count,
+/// with compareFlows' set rule and finiteness tests, branch-free for the vectoriser.
+[[gnu::always_inline]] inline RowSum rowTermsAll(size_t begin, size_t width, const FlowField& truth,
+                                                const float* ue, const float* ve,
+                                                std::span<const float> baseDepth, double* terms) {
   const float *ut = truth.u.data() + begin, *vt = truth.v.data() + begin;
   const uint8_t* mask = truth.mask.data() + begin;
   const float* depth = baseDepth.data() + begin;
-  size_t count = 0;
-  bool badMask = false;
+  size_t count = 0, badMask = 0;
   for (size_t i = 0; i < width; ++i) {
     // `all`: a mask value below Behind (visible, occluded, out of frame) and a finite depth.
     const bool inAll = (mask[i] < uint8_t(PixelClass::Behind)) & isFinite(depth[i]);
     const bool counted = inAll & isFinite(ut[i]) & isFinite(vt[i]) & isFinite(ue[i]) &
                          isFinite(ve[i]);
     const double du = double(ue[i]) - double(ut[i]), dv = double(ve[i]) - double(vt[i]);
-    terms[i] = counted ? std::sqrt(du * du + dv * dv) : 0.0;
+    const double e = std::sqrt(du * du + dv * dv);
+    terms[i] = counted ? e : 0.0;
     count += counted;
-    badMask |= mask[i] > uint8_t(PixelClass::Sky);
+    badMask += mask[i] > uint8_t(PixelClass::Sky);
   }
   RowSum row;
   row.count = count;
-  for (size_t i = 0; i < width; ++i) row.sum += terms[i];
-  if (badMask)
+  if (badMask > 0)
     for (size_t i = 0; i < width && row.badMaskIndex < 0; ++i)
       if (mask[i] > uint8_t(PixelClass::Sky)) row.badMaskIndex = (long long)(begin + i);
   return row;
 }
+
+// Rows whose serial sums run side by side: each row's sum is still one chain in pixel order,
+// but four independent chains keep the adder busy where one would wait on its latency.
+constexpr size_t kRowsAtOnce = 4;
+
+/// sums[k] += terms[k][i] for i in pixel order, for `rows` ≤ kRowsAtOnce rows.
+[[gnu::always_inline]] inline void sumRowsInPixelOrder(double* const* terms, size_t rows,
+                                                       size_t width, double* sums) {
+  if (rows == kRowsAtOnce) {
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (size_t i = 0; i < width; ++i) {
+      s0 += terms[0][i];
+      s1 += terms[1][i];
+      s2 += terms[2][i];
+      s3 += terms[3][i];
+    }
+    sums[0] = s0, sums[1] = s1, sums[2] = s2, sums[3] = s3;
+    return;
+  }
+  for (size_t k = 0; k < rows; ++k) {
+    double sum = 0;
+    for (size_t i = 0; i < width; ++i) sum += terms[k][i];
+    sums[k] = sum;
+  }
+}
+
+/// Row buffers of meanEndpointErrorAllOf, per thread as RowBuffers: kRowsAtOnce rows of terms
+/// and of estimate u, v.
+struct MeanRowBuffers {
+  std::vector<double> terms;
+  std::vector<float> u, v;
+  static MeanRowBuffers& ofThisThread(size_t width) {
+    thread_local MeanRowBuffers buffers;
+    buffers.terms.resize(kRowsAtOnce * width);
+    buffers.u.resize(kRowsAtOnce * width);
+    buffers.v.resize(kRowsAtOnce * width);
+    return buffers;
+  }
+};
 
 /// The `all` set's mean end-point error of `truth` against the estimate whose row j
 /// estimateRow(j, u, v) returns as (u, v) pointers, filling the row buffers u, v if it needs
@@ -833,19 +878,27 @@ double meanEndpointErrorAllOf(const FlowField& truth, std::span<const float> bas
   const size_t width = size_t(truth.width), height = size_t(truth.height);
   s.rows.resize(height);  // only .all.sum, .all.count and .all.maxIndex (the bad mask) used
   const VectorIsa isa = activeVectorIsa();
-  tbb::parallel_for(tbb::blocked_range<int>(0, int(height)), [&](const tbb::blocked_range<int>& r) {
-    std::vector<double> terms(width);
-    std::vector<float> u(width), v(width);
-    const auto row = [&](int j) __attribute__((always_inline)) {
-      const auto [ue, ve] = estimateRow(j, u.data(), v.data());
-      const RowSum sum =
-          rowSumAll(size_t(j) * width, width, truth, ue, ve, baseDepth, terms.data());
-      detail::SetPartial& p = s.rows[size_t(j)].all;
-      p.sum = sum.sum;
-      p.count = sum.count;
-      p.maxIndex = sum.badMaskIndex;
+  const int groups = int((height + kRowsAtOnce - 1) / kRowsAtOnce);
+  tbb::parallel_for(tbb::blocked_range<int>(0, groups), [&](const tbb::blocked_range<int>& r) {
+    MeanRowBuffers& buf = MeanRowBuffers::ofThisThread(width);
+    const auto group = [&](int g) __attribute__((always_inline)) {
+      const size_t first = size_t(g) * kRowsAtOnce;
+      const size_t rows = std::min(kRowsAtOnce, height - first);
+      double* terms[kRowsAtOnce];
+      for (size_t k = 0; k < rows; ++k) {
+        const size_t j = first + k;
+        const auto [ue, ve] =
+            estimateRow(int(j), buf.u.data() + k * width, buf.v.data() + k * width);
+        terms[k] = buf.terms.data() + k * width;
+        const RowSum row = rowTermsAll(j * width, width, truth, ue, ve, baseDepth, terms[k]);
+        s.rows[j].all.count = row.count;
+        s.rows[j].all.maxIndex = row.badMaskIndex;
+      }
+      double sums[kRowsAtOnce];
+      sumRowsInPixelOrder(terms, rows, width, sums);
+      for (size_t k = 0; k < rows; ++k) s.rows[first + k].all.sum = sums[k];
     };
-    detail::rowsWith(isa, row, r.begin(), r.end());
+    detail::rowsWith(isa, group, r.begin(), r.end());
   });
   double sum = 0;
   size_t count = 0;

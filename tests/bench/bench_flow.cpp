@@ -279,6 +279,22 @@ void BM_MeanEndpointErrorAll(benchmark::State& state) {
   setCounters(state, v.frame.pixelCount(), 8.0 + 8.0 + 4.0 + 1.0);
 }
 
+/// The same statistic as the search computes it (meanEndpointErrorAllLinearized): the
+/// linearized flow evaluated row by row inside the pass, against evaluate() then
+/// BM_MeanEndpointErrorAll.
+void BM_MeanEndpointErrorAllLinearized(benchmark::State& state) {
+  const View& v = view(width(state), height(state));
+  FlowField gt;
+  groundTruthFlow(v.base.intrinsics, v.frame.depth, benchTargetFromBase(v), gt);
+  const LinearizedFlow lf = linearize(v.base.intrinsics, v.frame.depth, benchMotion() * 0.5);
+  MetricsScratch scratch;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        meanEndpointErrorAllLinearized(gt, lf, benchMotion(), v.frame.depth, scratch));
+  }
+  setCounters(state, v.frame.pixelCount(), 8.0 + 48.0 + 4.0 + 1.0);  // truth, 12 floats, depth, mask
+}
+
 void BM_DepthImageWarp(benchmark::State& state) {
   const View& v = view(width(state), height(state));
   const Motion p = benchMotion();
@@ -424,6 +440,7 @@ BENCHMARK(BM_CompareFlows)->Apply(sizes);
 BENCHMARK(BM_CompareFlowsBatch)->Apply(sizes);
 BENCHMARK(BM_CompareFlowsBatchOneThread)->Apply(sizes);
 BENCHMARK(BM_MeanEndpointErrorAll)->Apply(sizes);
+BENCHMARK(BM_MeanEndpointErrorAllLinearized)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarp)->Apply(sizes);
 BENCHMARK(BM_DepthImageWarpIsa)->Apply(sizesAndIsas);
 BENCHMARK(BM_DepthImageWarpIncremental)->Apply(sizes);
