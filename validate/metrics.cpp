@@ -120,26 +120,38 @@ enum SetCode : uint8_t { kOutside = 0, kAllOnly = 1, kAllAndNoc = 2 };
 /// Doubles per libmvec call (the AVX2 variant's width); row buffers are padded to a multiple.
 constexpr size_t kAcosLanes = 4;
 
+/// Finite (not NaN, not ±inf), branch-free.
+[[gnu::always_inline]] inline bool isFinite(double x) { return std::fabs(x) <= DBL_MAX; }
+
+/// The row's set codes, class counts and first bad mask value, branch-free for the vectoriser
+/// (a value outside 0..4 is in no class and no set; the row is then scanned for the first one).
 [[gnu::always_inline]] inline detail::RowClasses classifyRow(size_t begin, size_t width,
                                                              std::span<const uint8_t> mask,
                                                              std::span<const float> baseDepth,
                                                              uint8_t* setCode) {
-  detail::RowClasses row;
+  const uint8_t* raw = mask.data() + begin;
+  const float* depth = baseDepth.data() + begin;
+  uint32_t visible = 0, occluded = 0, outOfFrame = 0, behind = 0, sky = 0, bad = 0;
   for (size_t i = 0; i < width; ++i) {
-    const size_t idx = begin + i;
-    const uint8_t raw = mask[idx];
-    setCode[i] = kOutside;
-    if (raw > uint8_t(PixelClass::Sky)) {
-      if (row.badMaskIndex < 0) row.badMaskIndex = (long long)idx;
-      continue;
-    }
-    const auto cls = PixelClass(raw);
-    countClass(row.counts, cls);
+    const uint8_t m = raw[i];
+    visible += m == uint8_t(PixelClass::Visible);
+    occluded += m == uint8_t(PixelClass::Occluded);
+    outOfFrame += m == uint8_t(PixelClass::OutOfFrame);
+    behind += m == uint8_t(PixelClass::Behind);
+    sky += m == uint8_t(PixelClass::Sky);
+    bad += m > uint8_t(PixelClass::Sky);
     // `all`: finite base depth, in front of camera k; sky is excluded (no depth, docs/design.md §4).
-    const bool inAll = std::isfinite(baseDepth[idx]) && cls != PixelClass::Behind &&
-                       cls != PixelClass::Sky;
-    if (inAll) setCode[i] = cls == PixelClass::Visible ? kAllAndNoc : kAllOnly;
+    const bool inAll = (m < uint8_t(PixelClass::Behind)) & isFinite(depth[i]);
+    const uint8_t inAllCode = m == uint8_t(PixelClass::Visible) ? kAllAndNoc : kAllOnly;
+    setCode[i] = inAll ? inAllCode : uint8_t(kOutside);
   }
+  detail::RowClasses row;
+  row.counts = {visible, occluded, outOfFrame, behind, sky};
+  for (size_t i = 0; bad > 0 && i < width; ++i)
+    if (raw[i] > uint8_t(PixelClass::Sky)) {
+      row.badMaskIndex = (long long)(begin + i);
+      break;
+    }
   return row;
 }
 
@@ -154,7 +166,6 @@ struct RowTerms {
   double *epeAll, *epeNoc, *angleAll, *angleNoc;
 };
 
-[[gnu::always_inline]] inline bool isFinite(double x) { return std::fabs(x) <= DBL_MAX; }
 
 /// All lanes set when `b`, for masking bit patterns without a branch.
 [[gnu::always_inline]] inline uint64_t laneMask(bool b) { return uint64_t(0) - uint64_t(b); }
@@ -234,10 +245,19 @@ void acosDegreesSse(double* x, size_t n) {
     _mm_storeu_pd(x + i, _mm_mul_pd(_ZGVbN2v_acos(_mm_loadu_pd(x + i)), toDeg));
 }
 
+// Four cosines of exactly 1 (pixels outside the set, or an estimate equal to the truth) skip the
+// call: libmvec's acos(1) is +0 (checked in tests/validate/test_metrics.cpp), so the angles
+// and the sums are the same bit for bit.
 WARPCHECK_TARGET_AVX2 void acosDegreesAvx2(double* x, size_t n) {
-  const __m256d toDeg = _mm256_set1_pd(kRadToDeg);
-  for (size_t i = 0; i < n; i += 4)
-    _mm256_storeu_pd(x + i, _mm256_mul_pd(_ZGVdN4v_acos(_mm256_loadu_pd(x + i)), toDeg));
+  const __m256d toDeg = _mm256_set1_pd(kRadToDeg), one = _mm256_set1_pd(1.0);
+  for (size_t i = 0; i < n; i += 4) {
+    const __m256d c = _mm256_loadu_pd(x + i);
+    if (_mm256_movemask_pd(_mm256_cmp_pd(c, one, _CMP_EQ_OQ)) == 0xF) {
+      _mm256_storeu_pd(x + i, _mm256_setzero_pd());
+      continue;
+    }
+    _mm256_storeu_pd(x + i, _mm256_mul_pd(_ZGVdN4v_acos(c), toDeg));
+  }
 }
 #else
 void acosDegreesScalar(double* x, size_t n) {

@@ -444,6 +444,7 @@ TEST(MetricsMeanOnly, HandCaseEmptySetAndBadMask) {
 #include <warpcheck/flow/vector_isa.h>
 
 #include <array>
+#include <bit>
 #include <random>
 
 namespace warpcheck {
@@ -681,6 +682,26 @@ TEST(MetricsAngle, KnownAnglesOverAWholeFrame) {
   EXPECT_NEAR(c.run().all.aaeDeg, 90.0, kAaeTolDeg);  // (−1,0,1)·(1,0,1) = 0
   for (size_t k = 0; k < c.truth.pixelCount(); ++k) c.set(k, 0, 0, 0, 0, PixelClass::Visible);
   EXPECT_EQ(c.run().all.aaeDeg, 0.0);  // acos(1) is exactly 0
+}
+
+TEST(MetricsAngle, TheVectorAcosOfOneIsPositiveZero) {
+  // The acos skips four cosines of exactly 1 and writes +0 instead: valid only because the
+  // vector acos of 1 is +0. Here one pixel of each group of four has cosine 1 and is the `noc`
+  // set alone (the other three, at 60°, are occluded), so libmvec computes it and noc's AAE is
+  // that angle bit for bit.
+  Case c(8, 3);
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) {
+    if (k % 4 == 0) c.set(k, 0.5f, -2, 0.5f, -2, PixelClass::Visible);
+    else c.set(k, 0, 1, 1, 0, PixelClass::Occluded);
+  }
+  for (VectorIsa isa : {VectorIsa::Sse2, VectorIsa::Avx2, VectorIsa::Avx512}) {
+    if (!vectorIsaAvailable(isa)) continue;
+    ScopedVectorIsa scoped(isa);
+    const FrameMetrics m = c.run();
+    EXPECT_EQ(m.noc.count, 6u);
+    EXPECT_EQ(std::bit_cast<uint64_t>(m.noc.aaeDeg), 0u) << vectorIsaName(isa);
+    EXPECT_NEAR(m.all.aaeDeg, 0.75 * 60.0, kAaeTolDeg) << vectorIsaName(isa);
+  }
 }
 
 TEST(MetricsAngle, OnlyTheAngleDependsOnTheVectorIsa) {
