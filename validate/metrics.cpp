@@ -174,7 +174,7 @@ struct RowTerms {
 /// and cosines into `t`, and the integer counters, maxima and smallest positive EPE of both
 /// sets. Inside a set a non-finite truth counts as truth_missing, else a non-finite estimate as
 /// missing (docs/metrics-notes.md).
-[[gnu::always_inline]] inline void rowErrors(const RowFlows& f, const uint8_t* setCode,
+[[gnu::always_inline]] inline void rowErrors(const RowFlows& f, const uint64_t* setCode,
                                              size_t width, double* epe, const RowTerms& t,
                                              detail::ComparisonPartial& p) {
   size_t count = 0, truthMissing = 0, missing = 0, over05 = 0, over1 = 0, over3 = 0;
@@ -277,7 +277,7 @@ AcosDegreesFunction acosDegreesFunction(VectorIsa isa) {
 #endif
 }
 
-[[gnu::always_inline]] inline void nocAngles(const uint8_t* setCode, size_t width,
+[[gnu::always_inline]] inline void nocAngles(const uint64_t* setCode, size_t width,
                                              const RowTerms& t) {
   for (size_t i = 0; i < width; ++i) t.angleNoc[i] = setCode[i] == kAllAndNoc ? t.angleAll[i] : 0.0;
 }
@@ -308,7 +308,7 @@ template <bool kAngle>
 
 /// KITTI Fl of a row: |truth| is needed only past the absolute threshold, so rows without an
 /// EPE > 3 px skip this (rowErrors counted them in over3).
-[[gnu::always_inline]] inline void flRow(const RowFlows& f, const uint8_t* setCode,
+[[gnu::always_inline]] inline void flRow(const RowFlows& f, const uint64_t* setCode,
                                          const RowTerms& t, size_t width,
                                          detail::ComparisonPartial& p) {
   for (size_t i = 0; i < width; ++i) {
@@ -326,7 +326,12 @@ template <bool kAngle>
 /// nothing carries from one row (or call) to the next.
 struct RowBuffers {
   std::vector<double> epeAll, epeNoc, angleAll, angleNoc;
+  // The row's set codes widened to 64 bits for the per-comparison loops: with a byte among its
+  // inputs the vectoriser processes 64 pixels per AVX-512 step and spills most of its registers;
+  // with floats the narrowest, 16.
+  std::vector<uint64_t> setCode;
   RowTerms terms(size_t width) {
+    setCode.resize(width);
     epeAll.resize(width);
     epeNoc.resize(width);
     // Padded to whole libmvec calls; the padding lanes' angles are computed and never summed.
@@ -353,8 +358,10 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
         const RowTerms t = buf.terms(width);
         const auto row = [&](int j) __attribute__((always_inline)) {
           const size_t begin = size_t(j) * width;
-          uint8_t* setCode = s.setCode.data() + begin;
-          s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, setCode);
+          uint8_t* frameSetCode = s.setCode.data() + begin;
+          s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, frameSetCode);
+          uint64_t* setCode = buf.setCode.data();
+          for (size_t i = 0; i < width; ++i) setCode[i] = frameSetCode[i];
           for (size_t c = 0; c < count; ++c) {
             const FlowComparison& cmp = comparisons[c];
             const RowFlows f{cmp.reference->u.data() + begin, cmp.reference->v.data() + begin,
