@@ -160,10 +160,10 @@ struct RowFlows {
   const float *ut, *vt, *ue, *ve;
 };
 
-/// One comparison's per-pixel terms of a row: each set's EPE and angle (+0 outside the set).
+/// One comparison's per-pixel terms of a row in the `all` set: its EPE and angle (+0 outside it).
 /// angleAll holds the cosines until the acos; it is padded to a multiple of kAcosLanes.
 struct RowTerms {
-  double *epeAll, *epeNoc, *angleAll, *angleNoc;
+  double *epeAll, *angleAll;
 };
 
 
@@ -197,7 +197,6 @@ struct RowTerms {
     const double cosAngle = std::clamp(dot / norms, -1.0, 1.0);
     epe[i] = counted ? e : kNaN;
     t.epeAll[i] = counted ? e : 0.0;
-    t.epeNoc[i] = countedNoc ? e : 0.0;
     t.angleAll[i] = counted ? cosAngle : 1.0;  // acos(1) = +0
     const bool o05 = counted & (e > 0.5), o1 = counted & (e > 1.0), o3 = counted & (e > 3.0);
     count += counted;
@@ -277,25 +276,22 @@ AcosDegreesFunction acosDegreesFunction(VectorIsa isa) {
 #endif
 }
 
-[[gnu::always_inline]] inline void nocAngles(const uint64_t* setCode, size_t width,
-                                             const RowTerms& t) {
-  for (size_t i = 0; i < width; ++i) t.angleNoc[i] = setCode[i] == kAllAndNoc ? t.angleAll[i] : 0.0;
-}
-
-/// The double sums of a row, serially in pixel order.
+/// The double sums of a row, serially in pixel order; a `noc` term is the `all` one where the
+/// pixel is in `noc` and +0 elsewhere, selected here rather than stored by rowErrors.
 template <bool kAngle>
-[[gnu::always_inline]] inline void sumRow(const RowTerms& t, size_t width,
+[[gnu::always_inline]] inline void sumRow(const RowTerms& t, const uint64_t* setCode, size_t width,
                                           detail::ComparisonPartial& p) {
   double sum = 0, sumSq = 0, sumAngle = 0, nocSum = 0, nocSumSq = 0, nocSumAngle = 0;
   for (size_t i = 0; i < width; ++i) {
-    const double e = t.epeAll[i], eNoc = t.epeNoc[i];
+    const bool inNoc = setCode[i] == kAllAndNoc;
+    const double e = t.epeAll[i], eNoc = inNoc ? e : 0.0;
     sum += e;
     sumSq += e * e;
     nocSum += eNoc;
     nocSumSq += eNoc * eNoc;
     if constexpr (kAngle) {
       sumAngle += t.angleAll[i];
-      nocSumAngle += t.angleNoc[i];
+      nocSumAngle += inNoc ? t.angleAll[i] : 0.0;
     }
   }
   p.all.sum = sum;
@@ -325,7 +321,7 @@ template <bool kAngle>
 /// range cost about 8 % of a 320-wide frame's pass. A row writes them before it reads them, so
 /// nothing carries from one row (or call) to the next.
 struct RowBuffers {
-  std::vector<double> epeAll, epeNoc, angleAll, angleNoc;
+  std::vector<double> epeAll, angleAll;
   // The row's set codes widened to 64 bits for the per-comparison loops: with a byte among its
   // inputs the vectoriser processes 64 pixels per AVX-512 step and spills most of its registers;
   // with floats the narrowest, 16.
@@ -333,11 +329,9 @@ struct RowBuffers {
   RowTerms terms(size_t width) {
     setCode.resize(width);
     epeAll.resize(width);
-    epeNoc.resize(width);
     // Padded to whole libmvec calls; the padding lanes' angles are computed and never summed.
     angleAll.resize((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0);
-    angleNoc.resize(width);
-    return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()};
+    return {epeAll.data(), angleAll.data()};
   }
   static RowBuffers& ofThisThread() {
     thread_local RowBuffers buffers;
@@ -370,10 +364,9 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
             rowErrors(f, setCode, width, s.epe.data() + c * pixels + begin, t, p);
             if (cmp.angle) {
               acosDegrees(t.angleAll, buf.angleAll.size());
-              nocAngles(setCode, width, t);
-              sumRow<true>(t, width, p);
+              sumRow<true>(t, setCode, width, p);
             } else {
-              sumRow<false>(t, width, p);
+              sumRow<false>(t, setCode, width, p);
             }
             if (p.all.over3 > 0) flRow(f, setCode, t, width, p);
             s.rows[size_t(j) * count + c] = p;
