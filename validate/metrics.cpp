@@ -93,16 +93,6 @@ void validateBatch(std::span<const FlowComparison> comparisons, std::span<const 
                        " is not a PixelClass (0 visible .. 4 sky, docs/design.md §5)");
 }
 
-void countClass(MaskCounts& counts, PixelClass cls) {
-  switch (cls) {
-    case PixelClass::Visible: ++counts.visible; break;
-    case PixelClass::Occluded: ++counts.occluded; break;
-    case PixelClass::OutOfFrame: ++counts.outOfFrame; break;
-    case PixelClass::Behind: ++counts.behind; break;
-    case PixelClass::Sky: ++counts.sky; break;
-  }
-}
-
 // ---- the pass over the pixels -----------------------------------------------------------------
 //
 // Per row: the pixels are classified once (setCode); then, for each comparison, rowErrors
