@@ -634,6 +634,62 @@ TEST(MetricsPercentiles, EqualAFullSortOnHardDistributions) {
   expectPercentilesOfFullSort(epeCase({0.0f, 3.0f}, 2), "two pixels");
 }
 
+/// As expectPercentilesOfFullSort, for estimates with holes: the sort sees only the finite
+/// values (a non-finite estimate is `missing`, outside every statistic).
+void expectPercentilesOfFiniteValues(const Case& c, const char* what) {
+  const FrameMetrics m = c.run();
+  std::vector<double> all, noc;
+  for (size_t k = 0; k < c.truth.pixelCount(); ++k) {
+    if (!std::isfinite(c.estimate.u[k])) continue;
+    const double e = std::fabs(double(c.estimate.u[k]));
+    all.push_back(e);
+    if (PixelClass(c.truth.mask[k]) == PixelClass::Visible) noc.push_back(e);
+  }
+  ASSERT_EQ(m.all.count, all.size()) << what;
+  ASSERT_EQ(m.noc.count, noc.size()) << what;
+  for (auto [stats, values] : {std::pair{&m.all, &all}, std::pair{&m.noc, &noc}}) {
+    if (values->empty()) continue;
+    for (int percent : {50, 95, 99}) {
+      const double got = percent == 50 ? stats->p50Px : percent == 95 ? stats->p95Px : stats->p99Px;
+      const double want = sortedRank(*values, percent);
+      EXPECT_EQ(std::bit_cast<uint64_t>(got), std::bit_cast<uint64_t>(want))
+          << what << " p" << percent << ": " << got << " vs " << want;
+    }
+  }
+}
+
+TEST(MetricsPercentiles, EqualASortOfTheFiniteValuesOnAdversarialInputs) {
+  constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+  constexpr float kInff = std::numeric_limits<float>::infinity();
+  constexpr float kTiny = std::numeric_limits<float>::denorm_min();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const size_t n = 240 * 37;
+  std::vector<float> v(n);
+  auto fill = [&](auto value) {
+    for (float& x : v) x = float(value());
+  };
+  fill([] { return 0.75; });  // every value equal
+  expectPercentilesOfFiniteValues(epeCase(v, 240), "all equal");
+  fill([&] {  // holes of every kind among the values
+    const double r = unit(rng);
+    return r < 0.1 ? kNaNf : r < 0.15 ? kInff : r < 0.2 ? -kInff : 3 * unit(rng);
+  });
+  expectPercentilesOfFiniteValues(epeCase(v, 240), "NaN and inf present");
+  fill([] { return kNaNf; });
+  v[5000] = 2.25f;  // one finite value: every percentile is it
+  expectPercentilesOfFiniteValues(epeCase(v, 240), "one finite value");
+  fill([&] {  // float subnormals (EPEs down to 1.4e-45) beside zeros and normal values
+    const double r = unit(rng);
+    return r < 0.3 ? kTiny * float(1 + int(100 * unit(rng))) : r < 0.5 ? 0.0 : unit(rng);
+  });
+  expectPercentilesOfFiniteValues(epeCase(v, 240), "subnormals");
+  fill([&] { return unit(rng) < 0.6 ? -0.0 : unit(rng); });  // −0 gives the EPE +0
+  expectPercentilesOfFiniteValues(epeCase(v, 240), "negative zero");
+  fill([&] { return unit(rng) < 0.5 ? kTiny : 3e38; });  // the widest range of patterns
+  expectPercentilesOfFiniteValues(epeCase(v, 240), "subnormal to 3e38");
+}
+
 TEST(MetricsPercentiles, EmptySetsAreNaN) {
   Case c = epeCase(std::vector<float>(600, 1.0f), 30);
   for (size_t k = 0; k < 600; ++k)
