@@ -14,6 +14,7 @@
 #include <immintrin.h>
 #endif
 
+#include <warpcheck/flow/linearized_rows.h>  // internal to the source tree, like vector_rows.h
 #include <warpcheck/flow/vector_rows.h>  // the per-ISA row loops (internal to the source tree)
 #include <warpcheck/raytrace/input_error.h>
 
@@ -92,16 +93,6 @@ void validateBatch(std::span<const FlowComparison> comparisons, std::span<const 
                        " is not a PixelClass (0 visible .. 4 sky, docs/design.md §5)");
 }
 
-void countClass(MaskCounts& counts, PixelClass cls) {
-  switch (cls) {
-    case PixelClass::Visible: ++counts.visible; break;
-    case PixelClass::Occluded: ++counts.occluded; break;
-    case PixelClass::OutOfFrame: ++counts.outOfFrame; break;
-    case PixelClass::Behind: ++counts.behind; break;
-    case PixelClass::Sky: ++counts.sky; break;
-  }
-}
-
 // ---- the pass over the pixels -----------------------------------------------------------------
 //
 // Per row: the pixels are classified once (setCode); then, for each comparison, rowErrors
@@ -119,26 +110,38 @@ enum SetCode : uint8_t { kOutside = 0, kAllOnly = 1, kAllAndNoc = 2 };
 /// Doubles per libmvec call (the AVX2 variant's width); row buffers are padded to a multiple.
 constexpr size_t kAcosLanes = 4;
 
+/// Finite (not NaN, not ±inf), branch-free.
+[[gnu::always_inline]] inline bool isFinite(double x) { return std::fabs(x) <= DBL_MAX; }
+
+/// The row's set codes, class counts and first bad mask value, branch-free for the vectoriser
+/// (a value outside 0..4 is in no class and no set; the row is then scanned for the first one).
 [[gnu::always_inline]] inline detail::RowClasses classifyRow(size_t begin, size_t width,
                                                              std::span<const uint8_t> mask,
                                                              std::span<const float> baseDepth,
                                                              uint8_t* setCode) {
-  detail::RowClasses row;
+  const uint8_t* raw = mask.data() + begin;
+  const float* depth = baseDepth.data() + begin;
+  uint32_t visible = 0, occluded = 0, outOfFrame = 0, behind = 0, sky = 0, bad = 0;
   for (size_t i = 0; i < width; ++i) {
-    const size_t idx = begin + i;
-    const uint8_t raw = mask[idx];
-    setCode[i] = kOutside;
-    if (raw > uint8_t(PixelClass::Sky)) {
-      if (row.badMaskIndex < 0) row.badMaskIndex = (long long)idx;
-      continue;
-    }
-    const auto cls = PixelClass(raw);
-    countClass(row.counts, cls);
+    const uint8_t m = raw[i];
+    visible += m == uint8_t(PixelClass::Visible);
+    occluded += m == uint8_t(PixelClass::Occluded);
+    outOfFrame += m == uint8_t(PixelClass::OutOfFrame);
+    behind += m == uint8_t(PixelClass::Behind);
+    sky += m == uint8_t(PixelClass::Sky);
+    bad += m > uint8_t(PixelClass::Sky);
     // `all`: finite base depth, in front of camera k; sky is excluded (no depth, docs/design.md §4).
-    const bool inAll = std::isfinite(baseDepth[idx]) && cls != PixelClass::Behind &&
-                       cls != PixelClass::Sky;
-    if (inAll) setCode[i] = cls == PixelClass::Visible ? kAllAndNoc : kAllOnly;
+    const bool inAll = (m < uint8_t(PixelClass::Behind)) & isFinite(depth[i]);
+    const uint8_t inAllCode = m == uint8_t(PixelClass::Visible) ? kAllAndNoc : kAllOnly;
+    setCode[i] = inAll ? inAllCode : uint8_t(kOutside);
   }
+  detail::RowClasses row;
+  row.counts = {visible, occluded, outOfFrame, behind, sky};
+  for (size_t i = 0; bad > 0 && i < width; ++i)
+    if (raw[i] > uint8_t(PixelClass::Sky)) {
+      row.badMaskIndex = (long long)(begin + i);
+      break;
+    }
   return row;
 }
 
@@ -147,13 +150,12 @@ struct RowFlows {
   const float *ut, *vt, *ue, *ve;
 };
 
-/// One comparison's per-pixel terms of a row: each set's EPE and angle (+0 outside the set).
+/// One comparison's per-pixel terms of a row in the `all` set: its EPE and angle (+0 outside it).
 /// angleAll holds the cosines until the acos; it is padded to a multiple of kAcosLanes.
 struct RowTerms {
-  double *epeAll, *epeNoc, *angleAll, *angleNoc;
+  double *epeAll, *angleAll;
 };
 
-[[gnu::always_inline]] inline bool isFinite(double x) { return std::fabs(x) <= DBL_MAX; }
 
 /// All lanes set when `b`, for masking bit patterns without a branch.
 [[gnu::always_inline]] inline uint64_t laneMask(bool b) { return uint64_t(0) - uint64_t(b); }
@@ -162,7 +164,7 @@ struct RowTerms {
 /// and cosines into `t`, and the integer counters, maxima and smallest positive EPE of both
 /// sets. Inside a set a non-finite truth counts as truth_missing, else a non-finite estimate as
 /// missing (docs/metrics-notes.md).
-[[gnu::always_inline]] inline void rowErrors(const RowFlows& f, const uint8_t* setCode,
+[[gnu::always_inline]] inline void rowErrors(const RowFlows& f, const uint64_t* setCode,
                                              size_t width, double* epe, const RowTerms& t,
                                              detail::ComparisonPartial& p) {
   size_t count = 0, truthMissing = 0, missing = 0, over05 = 0, over1 = 0, over3 = 0;
@@ -185,7 +187,6 @@ struct RowTerms {
     const double cosAngle = std::clamp(dot / norms, -1.0, 1.0);
     epe[i] = counted ? e : kNaN;
     t.epeAll[i] = counted ? e : 0.0;
-    t.epeNoc[i] = countedNoc ? e : 0.0;
     t.angleAll[i] = counted ? cosAngle : 1.0;  // acos(1) = +0
     const bool o05 = counted & (e > 0.5), o1 = counted & (e > 1.0), o3 = counted & (e > 3.0);
     count += counted;
@@ -233,10 +234,19 @@ void acosDegreesSse(double* x, size_t n) {
     _mm_storeu_pd(x + i, _mm_mul_pd(_ZGVbN2v_acos(_mm_loadu_pd(x + i)), toDeg));
 }
 
+// Four cosines of exactly 1 (pixels outside the set, or an estimate equal to the truth) skip the
+// call: libmvec's acos(1) is +0 (checked in tests/validate/test_metrics.cpp), so the angles
+// and the sums are the same bit for bit.
 WARPCHECK_TARGET_AVX2 void acosDegreesAvx2(double* x, size_t n) {
-  const __m256d toDeg = _mm256_set1_pd(kRadToDeg);
-  for (size_t i = 0; i < n; i += 4)
-    _mm256_storeu_pd(x + i, _mm256_mul_pd(_ZGVdN4v_acos(_mm256_loadu_pd(x + i)), toDeg));
+  const __m256d toDeg = _mm256_set1_pd(kRadToDeg), one = _mm256_set1_pd(1.0);
+  for (size_t i = 0; i < n; i += 4) {
+    const __m256d c = _mm256_loadu_pd(x + i);
+    if (_mm256_movemask_pd(_mm256_cmp_pd(c, one, _CMP_EQ_OQ)) == 0xF) {
+      _mm256_storeu_pd(x + i, _mm256_setzero_pd());
+      continue;
+    }
+    _mm256_storeu_pd(x + i, _mm256_mul_pd(_ZGVdN4v_acos(c), toDeg));
+  }
 }
 #else
 void acosDegreesScalar(double* x, size_t n) {
@@ -256,25 +266,22 @@ AcosDegreesFunction acosDegreesFunction(VectorIsa isa) {
 #endif
 }
 
-[[gnu::always_inline]] inline void nocAngles(const uint8_t* setCode, size_t width,
-                                             const RowTerms& t) {
-  for (size_t i = 0; i < width; ++i) t.angleNoc[i] = setCode[i] == kAllAndNoc ? t.angleAll[i] : 0.0;
-}
-
-/// The double sums of a row, serially in pixel order.
+/// The double sums of a row, serially in pixel order; a `noc` term is the `all` one where the
+/// pixel is in `noc` and +0 elsewhere, selected here rather than stored by rowErrors.
 template <bool kAngle>
-[[gnu::always_inline]] inline void sumRow(const RowTerms& t, size_t width,
+[[gnu::always_inline]] inline void sumRow(const RowTerms& t, const uint64_t* setCode, size_t width,
                                           detail::ComparisonPartial& p) {
   double sum = 0, sumSq = 0, sumAngle = 0, nocSum = 0, nocSumSq = 0, nocSumAngle = 0;
   for (size_t i = 0; i < width; ++i) {
-    const double e = t.epeAll[i], eNoc = t.epeNoc[i];
+    const bool inNoc = setCode[i] == kAllAndNoc;
+    const double e = t.epeAll[i], eNoc = inNoc ? e : 0.0;
     sum += e;
     sumSq += e * e;
     nocSum += eNoc;
     nocSumSq += eNoc * eNoc;
     if constexpr (kAngle) {
       sumAngle += t.angleAll[i];
-      nocSumAngle += t.angleNoc[i];
+      nocSumAngle += inNoc ? t.angleAll[i] : 0.0;
     }
   }
   p.all.sum = sum;
@@ -287,7 +294,7 @@ template <bool kAngle>
 
 /// KITTI Fl of a row: |truth| is needed only past the absolute threshold, so rows without an
 /// EPE > 3 px skip this (rowErrors counted them in over3).
-[[gnu::always_inline]] inline void flRow(const RowFlows& f, const uint8_t* setCode,
+[[gnu::always_inline]] inline void flRow(const RowFlows& f, const uint64_t* setCode,
                                          const RowTerms& t, size_t width,
                                          detail::ComparisonPartial& p) {
   for (size_t i = 0; i < width; ++i) {
@@ -300,15 +307,26 @@ template <bool kAngle>
   }
 }
 
-/// Per-range row buffers (one TBB range at a time).
+/// Row buffers, one set per thread and reused across ranges and calls: allocating them per TBB
+/// range cost about 8 % of a 320-wide frame's pass. A row writes them before it reads them, so
+/// nothing carries from one row (or call) to the next.
 struct RowBuffers {
-  std::vector<double> epeAll, epeNoc, angleAll, angleNoc;
-  explicit RowBuffers(size_t width)
-      : epeAll(width),
-        epeNoc(width),
-        angleAll((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0),
-        angleNoc(width) {}
-  RowTerms terms() { return {epeAll.data(), epeNoc.data(), angleAll.data(), angleNoc.data()}; }
+  std::vector<double> epeAll, angleAll;
+  // The row's set codes widened to 64 bits for the per-comparison loops: with a byte among its
+  // inputs the vectoriser processes 64 pixels per AVX-512 step and spills most of its registers;
+  // with floats the narrowest, 16.
+  std::vector<uint64_t> setCode;
+  RowTerms terms(size_t width) {
+    setCode.resize(width);
+    epeAll.resize(width);
+    // Padded to whole libmvec calls; the padding lanes' angles are computed and never summed.
+    angleAll.resize((width + kAcosLanes - 1) / kAcosLanes * kAcosLanes, 1.0);
+    return {epeAll.data(), angleAll.data()};
+  }
+  static RowBuffers& ofThisThread() {
+    thread_local RowBuffers buffers;
+    return buffers;
+  }
 };
 
 /// The whole pass: every row's classes and, per comparison, its partial sums and EPEs.
@@ -320,12 +338,14 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
   const AcosDegreesFunction acosDegrees = acosDegreesFunction(isa);
   tbb::parallel_for(
       tbb::blocked_range<int>(0, frame.height), [&](const tbb::blocked_range<int>& r) {
-        RowBuffers buf(width);
-        const RowTerms t = buf.terms();
+        RowBuffers& buf = RowBuffers::ofThisThread();
+        const RowTerms t = buf.terms(width);
         const auto row = [&](int j) __attribute__((always_inline)) {
           const size_t begin = size_t(j) * width;
-          uint8_t* setCode = s.setCode.data() + begin;
-          s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, setCode);
+          uint8_t* frameSetCode = s.setCode.data() + begin;
+          s.rowClasses[size_t(j)] = classifyRow(begin, width, mask, baseDepth, frameSetCode);
+          uint64_t* setCode = buf.setCode.data();
+          for (size_t i = 0; i < width; ++i) setCode[i] = frameSetCode[i];
           for (size_t c = 0; c < count; ++c) {
             const FlowComparison& cmp = comparisons[c];
             const RowFlows f{cmp.reference->u.data() + begin, cmp.reference->v.data() + begin,
@@ -334,10 +354,9 @@ void passOverRows(std::span<const FlowComparison> comparisons, std::span<const f
             rowErrors(f, setCode, width, s.epe.data() + c * pixels + begin, t, p);
             if (cmp.angle) {
               acosDegrees(t.angleAll, buf.angleAll.size());
-              nocAngles(setCode, width, t);
-              sumRow<true>(t, width, p);
+              sumRow<true>(t, setCode, width, p);
             } else {
-              sumRow<false>(t, width, p);
+              sumRow<false>(t, setCode, width, p);
             }
             if (p.all.over3 > 0) flRow(f, setCode, t, width, p);
             s.rows[size_t(j) * count + c] = p;
@@ -430,6 +449,16 @@ constexpr size_t kSets = 2;   // all, noc
 // Pixel chunks per comparison for the histogram and gather passes: two, so that one comparison
 // alone also keeps two threads busy. The result does not depend on it.
 constexpr size_t kChunks = 2;
+// One histogram serves both sets: a bin's `all` count in the low 32 bits, its `noc` count in the
+// high 32 bits (≤ 2^26 pixels, no carry), so each pixel costs one increment instead of two.
+constexpr uint64_t kAllCount = 1, kNocCount = uint64_t(1) << 32;
+// Each pixel's bin is computed once, in a loop the compiler vectorises, and kept as a 16-bit key
+// (the bin, 13 bits, and whether the pixel is in `noc`); the histogram and the gather read keys.
+constexpr uint16_t kNocKey = 0x8000, kBinOfKey = 0x1FFF;
+static_assert(kDiscardBin <= kBinOfKey);
+// Keys per step of the vectorised loops (the gather looks pixel by pixel only into a block
+// holding a target key).
+constexpr size_t kKeyBlock = 32;
 
 /// Nearest-rank percentile (the smallest value with at least P % of the values at or below
 /// it): rank ⌈P·N/100⌉ of the ascending order, computed in integers so no rounding enters.
@@ -449,6 +478,13 @@ struct Binning {
     if (bits > highest) return kDiscardBin;
     return bits == 0 ? 0 : 1 + size_t((bits - lowest) >> shift);
   }
+  /// bin() without a branch, for the vectorised key loop.
+  [[gnu::always_inline]] uint16_t key(double v, bool inNoc) const {
+    const uint64_t bits = std::bit_cast<uint64_t>(v);
+    const uint64_t inRange = 1 + ((bits - lowest) >> shift);
+    const uint64_t b = bits > highest ? kDiscardBin : bits == 0 ? 0 : inRange;
+    return uint16_t(b | (inNoc ? kNocKey : 0));
+  }
 };
 
 Binning binningFor(uint64_t lowestPositiveBits, double maxValue) {
@@ -463,12 +499,43 @@ struct RankInBin {
   size_t bin = 0, rank = 0;
 };
 
-RankInBin locateRank(const uint32_t* histogram, size_t rank) {
-  size_t below = 0;
-  for (size_t bin = 0;; ++bin) {
-    if (rank < below + histogram[bin]) return {bin, rank - below};
-    below += histogram[bin];
+/// The count of `set` in a packed bin.
+uint64_t setCount(uint64_t packed, size_t set) {
+  return set == 0 ? packed & 0xFFFFFFFFu : packed >> 32;
+}
+
+/// The bins of the ascending `ranks` in one scan of the cumulative counts.
+void locateRanks(const uint64_t* histogram, size_t set, const size_t (&ranks)[kRanks],
+                 RankInBin (&where)[kRanks]) {
+  size_t below = 0, q = 0;
+  for (size_t bin = 0; q < kRanks; ++bin) {
+    const size_t inBin = setCount(histogram[bin], set);
+    for (; q < kRanks && ranks[q] < below + inBin; ++q) where[q] = {bin, ranks[q] - below};
+    below += inBin;
   }
+}
+
+/// The keys the gather pass looks for: per set the bins of its ranks (a slot no key can hold
+/// when unused). An `all` target matches the bin whatever the noc flag, a `noc` one only with it.
+struct GatherTargets {
+  uint16_t all[kRanks], noc[kRanks];
+  GatherTargets() {
+    std::fill(std::begin(all), std::end(all), uint16_t(0xFFFF));
+    std::fill(std::begin(noc), std::end(noc), uint16_t(0xFFFF));
+  }
+};
+
+/// Whether any of the kKeyBlock keys is a target; branch-free so that the compiler vectorises it.
+/// The targets are copied first: the keys could otherwise alias them and block the vectoriser.
+[[gnu::always_inline]] inline bool blockHits(const uint16_t* keys, const GatherTargets& targets) {
+  const GatherTargets t = targets;
+  uint16_t hit = 0;
+  for (size_t k = 0; k < kKeyBlock; ++k) {
+    const uint16_t key = keys[k], bin = key & kBinOfKey;
+    hit |= uint16_t((bin == t.all[0]) | (bin == t.all[1]) | (bin == t.all[2]) |
+                    (key == t.noc[0]) | (key == t.noc[1]) | (key == t.noc[2]));
+  }
+  return hit != 0;
 }
 
 /// One comparison's selection state between the passes.
@@ -476,6 +543,8 @@ struct Selection {
   FlowStats* stats[kSets] = {nullptr, nullptr};  ///< null: the set needs no percentiles
   Binning binning;
   RankInBin where[kSets][kRanks];
+  GatherTargets targets;
+  size_t targetCount[kSets] = {0, 0};
   bool gather = false;
 };
 
@@ -485,16 +554,16 @@ class PercentileSelector {
                      MetricsScratch& s)
       : s_(s),
         count_(comparisons.size()),
-        width_(size_t(comparisons[0].reference->width)),
-        height_(size_t(comparisons[0].reference->height)),
         pixels_(comparisons[0].reference->pixelCount()),
+        isa_(activeVectorIsa()),
         selections_(count_) {
     for (size_t c = 0; c < count_; ++c) {
       if (!comparisons[c].percentiles || out[c].all.count == 0) continue;
       selections_[c].stats[0] = &out[c].all;
       if (out[c].noc.count > 0) selections_[c].stats[1] = &out[c].noc;
     }
-    s_.histograms.resize(count_ * kChunks * kSets * kBinSlots);
+    s_.histograms.resize(2 * count_ * kChunks * kBinSlots);  // the second half: odd pixels
+    s_.binKeys.resize(count_ * pixels_);
     s_.binTargets.assign(count_ * kSets * kBinSlots, 0);
     s_.candidates.resize(count_ * kChunks * kSets * kRanks);
   }
@@ -521,63 +590,90 @@ class PercentileSelector {
   }
 
   size_t chunkBegin(size_t chunk) const { return pixels_ * chunk / kChunks; }
-  uint32_t* histogramOf(size_t c, size_t chunk, size_t set) {
-    return s_.histograms.data() + ((c * kChunks + chunk) * kSets + set) * kBinSlots;
+  uint64_t* histogramOf(size_t c, size_t chunk) {
+    return s_.histograms.data() + (c * kChunks + chunk) * kBinSlots;
   }
   uint8_t* targetsOf(size_t c, size_t set) {
     return s_.binTargets.data() + (c * kSets + set) * kBinSlots;
   }
-  /// f(epe, inNoc) for each pixel of the chunk; the binning discards the pixels not counted.
-  template <class F>
-  void forEachPixel(size_t c, size_t chunk, F&& f) const {
-    const double* epe = s_.epe.data() + c * pixels_;
-    const uint8_t* setCode = s_.setCode.data();
-    for (size_t idx = chunkBegin(chunk); idx < chunkBegin(chunk + 1); ++idx)
-      f(epe[idx], setCode[idx] == kAllAndNoc);
-  }
+  const double* epeOf(size_t c) const { return s_.epe.data() + c * pixels_; }
+  uint16_t* keysOf(size_t c) { return s_.binKeys.data() + c * pixels_; }
   std::vector<double>& candidatesOf(size_t c, size_t chunk, size_t set, size_t q) {
     return s_.candidates[((c * kChunks + chunk) * kSets + set) * kRanks + q];
   }
 
   void histogram(size_t c, size_t chunk) {
-    uint32_t* all = histogramOf(c, chunk, 0);
-    uint32_t* noc = histogramOf(c, chunk, 1);
-    std::fill(all, all + kBinSlots, 0u);
-    std::fill(noc, noc + kBinSlots, 0u);
+    const size_t begin = chunkBegin(chunk), end = chunkBegin(chunk + 1);
+    writeKeys(c, begin, end);
+    uint64_t* h = histogramOf(c, chunk);
+    std::fill(h, h + kBinSlots, uint64_t(0));
+    const uint16_t* keys = keysOf(c);
+    // Neighbouring pixels often share a bin: two copies, for even and odd pixels, halve the
+    // chains of increments of one counter (each waits for the previous store).
+    uint64_t* odd = histogramOf(c, chunk) + count_ * kChunks * kBinSlots;
+    std::fill(odd, odd + kBinSlots, uint64_t(0));
+    const auto add = [&](uint64_t* into, uint16_t key) __attribute__((always_inline)) {
+      into[key & kBinOfKey] += kAllCount | (key & kNocKey ? kNocCount : 0);
+    };
+    size_t idx = begin;
+    for (; idx + 1 < end; idx += 2) {
+      add(h, keys[idx]);
+      add(odd, keys[idx + 1]);
+    }
+    if (idx < end) add(h, keys[idx]);
+    for (size_t k = 0; k < kBinSlots; ++k) h[k] += odd[k];
+  }
+
+  /// Every pixel's key of [begin, end), vectorised in blocks of kKeyBlock.
+  void writeKeys(size_t c, size_t begin, size_t end) {
     const Binning binning = selections_[c].binning;
-    forEachPixel(c, chunk, [&](double v, bool inNoc) {
-      const size_t bin = binning.bin(v);
-      ++all[bin];
-      noc[bin] += inNoc;
-    });
+    const double* epe = epeOf(c);
+    const uint8_t* setCode = s_.setCode.data();
+    uint16_t* keys = keysOf(c);
+    const auto block = [&](size_t first, size_t last) __attribute__((always_inline)) {
+      for (size_t idx = first; idx < last; ++idx)
+        keys[idx] = binning.key(epe[idx], setCode[idx] == kAllAndNoc);
+    };
+    const size_t blocks = (end - begin) / kKeyBlock;
+    detail::rowsWith(
+        isa_,
+        [&](int b) __attribute__((always_inline)) {
+          const size_t first = begin + size_t(b) * kKeyBlock;
+          block(first, first + kKeyBlock);
+        },
+        0, int(blocks));
+    block(begin + blocks * kKeyBlock, end);
   }
 
   /// Merges the chunks' histograms and finds each rank's bin; a rank in the zero bin, or in a
-  /// bin of a single bit pattern, is known without selection.
+  /// bin of a single bit pattern, is known without selection. The other bins become the gather
+  /// pass's intervals.
   void locate(size_t c) {
     Selection& sel = selections_[c];
     if (sel.stats[0] == nullptr) return;
+    uint64_t* merged = histogramOf(c, 0);
+    for (size_t chunk = 1; chunk < kChunks; ++chunk) {
+      const uint64_t* h = histogramOf(c, chunk);
+      for (size_t k = 0; k < kBinSlots; ++k) merged[k] += h[k];
+    }
     for (size_t set = 0; set < kSets; ++set) {
       FlowStats* stats = sel.stats[set];
       if (stats == nullptr) continue;
-      uint32_t* merged = histogramOf(c, 0, set);
-      for (size_t chunk = 1; chunk < kChunks; ++chunk) {
-        const uint32_t* h = histogramOf(c, chunk, set);
-        for (size_t k = 0; k < kBinSlots; ++k) merged[k] += h[k];
-      }
       const size_t n = stats->count;
       const size_t ranks[kRanks] = {nearestRankIndex(50, n), nearestRankIndex(95, n),
                                     nearestRankIndex(99, n)};
       double* results[kRanks] = {&stats->p50Px, &stats->p95Px, &stats->p99Px};
+      locateRanks(merged, set, ranks, sel.where[set]);
       for (size_t q = 0; q < kRanks; ++q) {
-        const RankInBin w = locateRank(merged, ranks[q]);
-        sel.where[set][q] = w;
+        const RankInBin w = sel.where[set][q];
         if (w.bin == 0) {
           *results[q] = 0.0;
         } else if (sel.binning.shift == 0) {
           *results[q] = std::bit_cast<double>(sel.binning.lowest + (w.bin - 1));
         } else if (targetsOf(c, set)[w.bin] == 0) {
           targetsOf(c, set)[w.bin] = uint8_t(q + 1);  // the first rank in the bin gathers
+          uint16_t* slots = set == 0 ? sel.targets.all : sel.targets.noc;
+          slots[sel.targetCount[set]++] = uint16_t(w.bin | (set == 0 ? 0 : kNocKey));
           sel.gather = true;
         }
       }
@@ -585,19 +681,34 @@ class PercentileSelector {
   }
 
   void gather(size_t c, size_t chunk) {
-    if (!selections_[c].gather) return;
+    const Selection& sel = selections_[c];
+    if (!sel.gather) return;
     for (size_t set = 0; set < kSets; ++set)
       for (size_t q = 0; q < kRanks; ++q) candidatesOf(c, chunk, set, q).clear();
+    const uint16_t* keys = keysOf(c);
+    const size_t begin = chunkBegin(chunk), end = chunkBegin(chunk + 1);
+    const size_t blocks = (end - begin) / kKeyBlock;
+    const auto block = [&](int b) __attribute__((always_inline)) {
+      const size_t first = begin + size_t(b) * kKeyBlock;
+      if (blockHits(keys + first, sel.targets)) [[unlikely]]
+        gatherPixels(c, chunk, first, first + kKeyBlock);
+    };
+    detail::rowsWith(isa_, block, 0, int(blocks));
+    gatherPixels(c, chunk, begin + blocks * kKeyBlock, end);
+  }
+
+  /// The pixels of [begin, end) whose bin holds a rank into that rank's candidates.
+  void gatherPixels(size_t c, size_t chunk, size_t begin, size_t end) {
     const uint8_t* allTargets = targetsOf(c, 0);
     const uint8_t* nocTargets = targetsOf(c, 1);
-    const Binning binning = selections_[c].binning;
-    forEachPixel(c, chunk, [&](double v, bool inNoc) {
-      const size_t bin = binning.bin(v);
-      if (const uint8_t t = allTargets[bin]) [[unlikely]]
-        candidatesOf(c, chunk, 0, t - 1u).push_back(v);
-      if (const uint8_t t = inNoc ? nocTargets[bin] : 0) [[unlikely]]
-        candidatesOf(c, chunk, 1, t - 1u).push_back(v);
-    });
+    const double* epe = epeOf(c);
+    const uint16_t* keys = keysOf(c);
+    for (size_t idx = begin; idx < end; ++idx) {
+      const uint16_t key = keys[idx], bin = key & kBinOfKey;
+      if (const uint8_t t = allTargets[bin]) candidatesOf(c, chunk, 0, t - 1u).push_back(epe[idx]);
+      if (const uint8_t t = key & kNocKey ? nocTargets[bin] : 0)
+        candidatesOf(c, chunk, 1, t - 1u).push_back(epe[idx]);
+    }
   }
 
   /// nth_element within the bin holding each rank, on the candidates of every chunk.
@@ -628,7 +739,8 @@ class PercentileSelector {
   }
 
   MetricsScratch& s_;
-  size_t count_, width_, height_, pixels_;
+  size_t count_, pixels_;
+  VectorIsa isa_;
   std::vector<Selection> selections_;
 };
 
@@ -691,36 +803,121 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
 
 namespace {
 
-/// The `all` set's sum of EPEs over one row, in pixel order, with processRow's set rule and
-/// finiteness tests; -1 in `badMask` marks a valid row.
+/// One row's share of the `all` set's mean end-point error; badMaskIndex ≥ 0 marks a mask value
+/// outside 0..4.
 struct RowSum {
   double sum = 0;
   size_t count = 0;
   long long badMaskIndex = -1;
 };
 
-RowSum rowSumAll(int j, const FlowField& truth, const FlowField& estimate,
-                 std::span<const float> baseDepth) {
-  RowSum row;
-  const size_t begin = size_t(j) * size_t(truth.width);
-  for (size_t idx = begin; idx < begin + size_t(truth.width); ++idx) {
-    const uint8_t raw = truth.mask[idx];
-    if (raw > uint8_t(PixelClass::Sky)) {
-      if (row.badMaskIndex < 0) row.badMaskIndex = (long long)idx;
-      continue;
-    }
-    const auto cls = PixelClass(raw);
-    if (!std::isfinite(baseDepth[idx]) || cls == PixelClass::Behind || cls == PixelClass::Sky)
-      continue;
-    const double ut = truth.u[idx], vt = truth.v[idx];
-    const double ue = estimate.u[idx], ve = estimate.v[idx];
-    if (!std::isfinite(ut) || !std::isfinite(vt) || !std::isfinite(ue) || !std::isfinite(ve))
-      continue;
-    const double du = ue - ut, dv = ve - vt;
-    row.sum += std::sqrt(du * du + dv * dv);
-    ++row.count;
+/// The `all` set's EPE terms of a row into `terms` (the EPE where the pixel is counted, +0
+/// elsewhere: a sum of non-negative terms is never −0, so +0 leaves it unchanged) and its count,
+/// with compareFlows' set rule and finiteness tests, branch-free for the vectoriser.
+[[gnu::always_inline]] inline RowSum rowTermsAll(size_t begin, size_t width, const FlowField& truth,
+                                                const float* ue, const float* ve,
+                                                std::span<const float> baseDepth, double* terms) {
+  const float *ut = truth.u.data() + begin, *vt = truth.v.data() + begin;
+  const uint8_t* mask = truth.mask.data() + begin;
+  const float* depth = baseDepth.data() + begin;
+  size_t count = 0, badMask = 0;
+  for (size_t i = 0; i < width; ++i) {
+    // `all`: a mask value below Behind (visible, occluded, out of frame) and a finite depth.
+    const bool inAll = (mask[i] < uint8_t(PixelClass::Behind)) & isFinite(depth[i]);
+    const bool counted = inAll & isFinite(ut[i]) & isFinite(vt[i]) & isFinite(ue[i]) &
+                         isFinite(ve[i]);
+    const double du = double(ue[i]) - double(ut[i]), dv = double(ve[i]) - double(vt[i]);
+    const double e = std::sqrt(du * du + dv * dv);
+    terms[i] = counted ? e : 0.0;
+    count += counted;
+    badMask += mask[i] > uint8_t(PixelClass::Sky);
   }
+  RowSum row;
+  row.count = count;
+  if (badMask > 0)
+    for (size_t i = 0; i < width && row.badMaskIndex < 0; ++i)
+      if (mask[i] > uint8_t(PixelClass::Sky)) row.badMaskIndex = (long long)(begin + i);
   return row;
+}
+
+// Rows whose serial sums run side by side: each row's sum is still one chain in pixel order,
+// but four independent chains keep the adder busy where one would wait on its latency.
+constexpr size_t kRowsAtOnce = 4;
+
+/// sums[k] += terms[k][i] for i in pixel order, for `rows` ≤ kRowsAtOnce rows.
+[[gnu::always_inline]] inline void sumRowsInPixelOrder(double* const* terms, size_t rows,
+                                                       size_t width, double* sums) {
+  if (rows == kRowsAtOnce) {
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (size_t i = 0; i < width; ++i) {
+      s0 += terms[0][i];
+      s1 += terms[1][i];
+      s2 += terms[2][i];
+      s3 += terms[3][i];
+    }
+    sums[0] = s0, sums[1] = s1, sums[2] = s2, sums[3] = s3;
+    return;
+  }
+  for (size_t k = 0; k < rows; ++k) {
+    double sum = 0;
+    for (size_t i = 0; i < width; ++i) sum += terms[k][i];
+    sums[k] = sum;
+  }
+}
+
+/// Row buffers of meanEndpointErrorAllOf, per thread as RowBuffers: kRowsAtOnce rows of terms
+/// and of estimate u, v.
+struct MeanRowBuffers {
+  std::vector<double> terms;
+  std::vector<float> u, v;
+  static MeanRowBuffers& ofThisThread(size_t width) {
+    thread_local MeanRowBuffers buffers;
+    buffers.terms.resize(kRowsAtOnce * width);
+    buffers.u.resize(kRowsAtOnce * width);
+    buffers.v.resize(kRowsAtOnce * width);
+    return buffers;
+  }
+};
+
+/// The `all` set's mean end-point error of `truth` against the estimate whose row j
+/// estimateRow(j, u, v) returns as (u, v) pointers, filling the row buffers u, v if it needs
+/// them. Row partials summed serially in row order, exactly as compareFlows does.
+template <class EstimateRow>
+double meanEndpointErrorAllOf(const FlowField& truth, std::span<const float> baseDepth,
+                              MetricsScratch& s, const EstimateRow& estimateRow) {
+  const size_t width = size_t(truth.width), height = size_t(truth.height);
+  s.rows.resize(height);  // only .all.sum, .all.count and .all.maxIndex (the bad mask) used
+  const VectorIsa isa = activeVectorIsa();
+  const int groups = int((height + kRowsAtOnce - 1) / kRowsAtOnce);
+  tbb::parallel_for(tbb::blocked_range<int>(0, groups), [&](const tbb::blocked_range<int>& r) {
+    MeanRowBuffers& buf = MeanRowBuffers::ofThisThread(width);
+    const auto group = [&](int g) __attribute__((always_inline)) {
+      const size_t first = size_t(g) * kRowsAtOnce;
+      const size_t rows = std::min(kRowsAtOnce, height - first);
+      double* terms[kRowsAtOnce];
+      for (size_t k = 0; k < rows; ++k) {
+        const size_t j = first + k;
+        const auto [ue, ve] =
+            estimateRow(int(j), buf.u.data() + k * width, buf.v.data() + k * width);
+        terms[k] = buf.terms.data() + k * width;
+        const RowSum row = rowTermsAll(j * width, width, truth, ue, ve, baseDepth, terms[k]);
+        s.rows[j].all.count = row.count;
+        s.rows[j].all.maxIndex = row.badMaskIndex;
+      }
+      double sums[kRowsAtOnce];
+      sumRowsInPixelOrder(terms, rows, width, sums);
+      for (size_t k = 0; k < rows; ++k) s.rows[first + k].all.sum = sums[k];
+    };
+    detail::rowsWith(isa, group, r.begin(), r.end());
+  });
+  double sum = 0;
+  size_t count = 0;
+  for (const detail::ComparisonPartial& row : std::span(s.rows).first(height)) {
+    if (row.all.maxIndex >= 0) throwBadMask(truth.width, truth.mask, row.all.maxIndex);
+    sum += row.all.sum;
+    count += row.all.count;
+  }
+  return count == 0 ? kNaN : sum / double(count);
 }
 
 }  // namespace
@@ -728,27 +925,35 @@ RowSum rowSumAll(int j, const FlowField& truth, const FlowField& estimate,
 double meanEndpointErrorAll(const FlowField& truth, const FlowField& estimate,
                             std::span<const float> baseDepth, MetricsScratch& s) {
   validateInputs(truth, estimate, baseDepth, truth.mask);
-  const int height = truth.height;
-  // Row partials in the scratch's row slots (only .all.sum/.count used), summed serially in
-  // row order exactly as compareFlows does: the same double additions in the same order.
-  s.rows.resize(size_t(height));
-  std::vector<long long> badMask(size_t(height), -1);
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& r) {
-    for (int j = r.begin(); j < r.end(); ++j) {
-      const RowSum row = rowSumAll(j, truth, estimate, baseDepth);
-      s.rows[size_t(j)].all.sum = row.sum;
-      s.rows[size_t(j)].all.count = row.count;
-      badMask[size_t(j)] = row.badMaskIndex;
-    }
-  });
-  double sum = 0;
-  size_t count = 0;
-  for (size_t j = 0; j < size_t(height); ++j) {
-    if (badMask[j] >= 0) throwBadMask(truth.width, truth.mask, badMask[j]);
-    sum += s.rows[j].all.sum;
-    count += s.rows[j].all.count;
-  }
-  return count == 0 ? kNaN : sum / double(count);
+  const size_t width = size_t(truth.width);
+  return meanEndpointErrorAllOf(
+      truth, baseDepth, s, [&](int j, float*, float*) __attribute__((always_inline)) {
+        const size_t begin = size_t(j) * width;
+        return std::pair(estimate.u.data() + begin, estimate.v.data() + begin);
+      });
+}
+
+double meanEndpointErrorAllLinearized(const FlowField& truth, const LinearizedFlow& lf,
+                                      const Motion& p, std::span<const float> baseDepth,
+                                      MetricsScratch& s) {
+  validateInputs(truth, truth, baseDepth, truth.mask);  // the truth's own sizes
+  if (lf.intrinsics.width != truth.width || lf.intrinsics.height != truth.height ||
+      lf.pixelCount() != truth.pixelCount())
+    throw InputError("", "linearized flow",
+                     "size " + std::to_string(lf.intrinsics.width) + "x" +
+                         std::to_string(lf.intrinsics.height) + " differs from the truth's " +
+                         std::to_string(truth.width) + "x" + std::to_string(truth.height));
+  float m[6];
+  detail::toFloat(p, m);
+  const size_t width = size_t(truth.width);
+  return meanEndpointErrorAllOf(
+      truth, baseDepth, s, [&](int j, float* u, float* v) __attribute__((always_inline)) {
+        const size_t begin = size_t(j) * width;
+        // evaluate()'s row, the same floats, into the row buffers instead of a flow field.
+        detail::evaluateRow(lf, begin, truth.width, m, lf.opx.data() + begin,
+                            lf.opy.data() + begin, u, v);
+        return std::pair<const float*, const float*>(u, v);
+      });
 }
 
 std::vector<std::pair<std::string, double>> statColumns(const FlowStats& st) {

@@ -18,6 +18,9 @@
 
 namespace warpcheck {
 
+struct LinearizedFlow;
+struct Motion;
+
 /// Statistics of the endpoint errors of one pixel set (docs/design.md §4). Every `_px` value is in
 /// pixels; `_frac` values are shares of `count`. With count == 0 every statistic is NaN and
 /// max_i = max_j = -1.
@@ -85,7 +88,8 @@ struct MetricsScratch {
   std::vector<detail::ComparisonPartial> rows;  ///< per row and comparison (row-major)
   std::vector<detail::RowClasses> rowClasses;   ///< per row
   std::vector<uint64_t> lowestPositiveBits;     ///< per comparison: the percentiles' bin range
-  std::vector<uint32_t> histograms;             ///< per comparison, pixel chunk and set
+  std::vector<uint64_t> histograms;  ///< per comparison and pixel chunk: `all` | `noc` << 32
+  std::vector<uint16_t> binKeys;     ///< per comparison and pixel: the percentile bin | noc flag
   std::vector<uint8_t> binTargets;  ///< per comparison, set and bin: 1 + the rank gathered there
   std::vector<std::vector<double>> candidates;  ///< the values of the bins holding the ranks
 };
@@ -130,6 +134,15 @@ FrameMetrics compareFlows(const FlowField& truth, const FlowField& estimate,
 /// Throws InputError as compareFlows does.
 double meanEndpointErrorAll(const FlowField& truth, const FlowField& estimate,
                             std::span<const float> baseDepth, MetricsScratch& scratch);
+
+/// meanEndpointErrorAll(truth, F, baseDepth) with F = evaluate(lf, p), bit for bit, without
+/// writing F: each row of the linearized flow is evaluated into a row buffer (the same floats as
+/// evaluate()) and its end-point errors summed at once. For the longest-interval search, which
+/// needs only this mean of each frame. Throws InputError as meanEndpointErrorAll does, and when
+/// lf's size differs from the truth's.
+double meanEndpointErrorAllLinearized(const FlowField& truth, const LinearizedFlow& lf,
+                                      const Motion& p, std::span<const float> baseDepth,
+                                      MetricsScratch& scratch);
 
 /// The statistic names of the CSV contract, in column order (docs/design.md §5).
 inline constexpr std::string_view kStatNames[] = {
