@@ -176,7 +176,6 @@ struct TileRenderer {
   const Shader* shader;  // null for depth-only
   Frame& frame;
   AtomicFallbackCounts& fallback;
-  std::span<const TreeInstance> trees;  // scene.trees(), looked up once per frame
   unsigned firstTreeGeomId;
   const HeightfieldTracer::Fan* cameraFan;  // of the float camera position; null without tracer
 
@@ -210,70 +209,104 @@ struct TileRenderer {
     if (shader) shadePacket(rh, valid, px, py);
   }
 
-  // The shading inputs of hit lane k: world position, unit normal facing the viewer and, for
-  // trees, the part hit and the tree's tint. The normal is normalised in float: Embree's Ng
-  // and Frame::normal are float.
-  SurfacePoint surfaceAt(const RTCRayHit16& rh, int k) const {
-    SurfacePoint p;
-    const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-    p.position = glm::dvec3(rays.origin) + double(rh.ray.tfar[k]) * glm::dvec3(d);
-    glm::vec3 n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
-    const uint32_t instance = rh.hit.instID[0][k];
-    if (instance != RTC_INVALID_GEOMETRY_ID) {  // trees are the scene's only instances
-      // Embree returns Ng in the instanced prototype's object space; the instance transform is
-      // a yaw and a uniform scale, so the normal turns by the yaw only.
-      const TreeInstance& tree = trees[instance - firstTreeGeomId];
-      const auto c = float(tree.cosYaw), s = float(tree.sinYaw);
-      n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
-      p.kind = rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
-      p.tint = tree.tint;
+  // The shading inputs of the hit lanes (bits of `hitLanes`): world position, unit normal
+  // facing the viewer and, for trees, the part hit and the tree's tint. The normal is
+  // normalised in float: Embree's Ng and Frame::normal are float.
+  void gatherHits(const RTCRayHit16& rh, uint32_t hitLanes, HitPacket& hits,
+                  glm::dvec3 positions[kPacketSize], glm::vec3 normals[kPacketSize]) const {
+    // The tree records first, in a loop of their own, so their cache misses overlap.
+    TreeLook looks[kPacketSize];
+    for (int k = 0; k < kPacketSize; ++k) {
+      const uint32_t instance = rh.hit.instID[0][k];
+      if ((hitLanes >> k & 1u) && instance != RTC_INVALID_GEOMETRY_ID)
+        looks[k] = shader->treeLook(instance - firstTreeGeomId);
     }
-    n *= 1.0f / std::sqrt(glm::dot(n, n));
-    if (glm::dot(n, d) > 0) n = -n;  // face the viewer
-    p.normal = glm::dvec3(n);
-    return p;
+    hits.lanes = hitLanes;
+    for (int k = 0; k < kPacketSize; ++k) {
+      if (!(hitLanes >> k & 1u)) continue;
+      const glm::vec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
+      positions[k] = glm::dvec3(rays.origin) + double(rh.ray.tfar[k]) * glm::dvec3(d);
+      glm::vec3 n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+      hits.kind[k] = SurfaceKind::Terrain;
+      hits.tint[k] = 0.0f;
+      if (rh.hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID) {  // trees: the only instances
+        // Embree returns Ng in the instanced prototype's object space; the instance transform
+        // is a yaw and a uniform scale, so the normal turns by the yaw only.
+        const float c = looks[k].cosYaw, s = looks[k].sinYaw;
+        n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
+        hits.kind[k] = rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
+        hits.tint[k] = looks[k].tint;
+      }
+      n *= 1.0f / std::sqrt(glm::dot(n, n));
+      if (glm::dot(n, d) > 0) n = -n;  // face the viewer
+      normals[k] = n;
+      hits.x[k] = positions[k].x, hits.y[k] = positions[k].y;
+      hits.nx[k] = n.x, hits.ny[k] = n.y, hits.nz[k] = n.z;
+    }
   }
 
-  void shadePacket(const RTCRayHit16& rh, const int valid[kPacketSize], int px, int py) const {
-    SurfacePoint points[kPacketSize];
+  // Sets hits.sunVisible by shadow rays from the hit lanes that face the sun (the others are
+  // unlit whatever lies towards the sun).
+  void traceShadows(const RTCRayHit16& rh, const glm::dvec3 positions[kPacketSize],
+                    HitPacket& hits) const {
     alignas(64) RTCRayHit16 shadow;
     alignas(64) int shadowValid[kPacketSize];
     const glm::dvec3 sun = shader->sunDirection();
     bool anyShadowRay = false;
     for (int k = 0; k < kPacketSize; ++k) {
-      const bool hit = valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      if (hit) points[k] = surfaceAt(rh, k);
-      shadowValid[k] = hit && options.shadows && glm::dot(points[k].normal, sun) > 0 ? -1 : 0;
+      const bool hit = hits.lanes >> k & 1u;
+      const glm::dvec3 normal(hits.nx[k], hits.ny[k], hits.nz[k]);
+      shadowValid[k] = hit && glm::dot(normal, sun) > 0 ? -1 : 0;
       anyShadowRay |= shadowValid[k] != 0;
       // Start the shadow ray a little off the surface: float hit points lie within about
       // 1e-7 x distance of it, so the offset grows with the distance.
-      const glm::vec3 o(points[k].position +
-                        points[k].normal * (0.02 + 1e-5 * double(rh.ray.tfar[k])));
-      setLane(shadow, k, hit ? o : glm::vec3(0.0f), glm::vec3(sun), 0.0f, kInf);
+      const glm::vec3 o =
+          hit ? glm::vec3(positions[k] + normal * (0.02 + 1e-5 * double(rh.ray.tfar[k])))
+              : glm::vec3(0.0f);
+      setLane(shadow, k, o, glm::vec3(sun), 0.0f, kInf);
     }
     // Shadow rays go as rtcIntersect16 packets under a coherent context (parallel rays from
     // neighbouring points): blocked iff anything is hit, as rtcOccluded16 would say, and
     // 1.1-1.4x faster at 1080p than rtcOccluded16 under the incoherent context, while under the
     // coherent one Embree 3.13.5's rtcOccluded16 never returned on the default scene
     // (docs/raytrace-notes.md).
-    RTCIntersectContext shadowContext;
-    rtcInitIntersectContext(&shadowContext);
-    shadowContext.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    if (anyShadowRay) rtcIntersect16(shadowValid, scene.handle(), &shadowContext, &shadow);
+    if (anyShadowRay) {
+      RTCIntersectContext shadowContext;
+      rtcInitIntersectContext(&shadowContext);
+      shadowContext.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      rtcIntersect16(shadowValid, scene.handle(), &shadowContext, &shadow);
+    }
+    for (int k = 0; k < kPacketSize; ++k)
+      hits.sunVisible[k] = shadowValid[k] && shadow.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
+  }
+
+  void shadePacket(const RTCRayHit16& rh, const int valid[kPacketSize], int px, int py) const {
+    uint32_t hitLanes = 0, skyLanes = 0;
+    for (int k = 0; k < kPacketSize; ++k) {
+      if (!valid[k]) continue;
+      const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      (hit ? hitLanes : skyLanes) |= 1u << k;
+    }
+    HitPacket hits;
+    glm::dvec3 positions[kPacketSize];
+    glm::vec3 normals[kPacketSize];
+    gatherHits(rh, hitLanes, hits, positions, normals);
+    if (options.shadows && hitLanes) {
+      traceShadows(rh, positions, hits);
+    } else {
+      for (bool& visible : hits.sunVisible) visible = false;
+    }
+    RgbPacket rgb;
+    if (hitLanes) shader->radiancePacket(hits, rgb);
+    if (skyLanes) shader->skyPacket(skyLanes, rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z, rgb);
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
       const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
-      const glm::dvec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
-      glm::dvec3 c;
-      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
-        c = shader->sky(d);
-        for (int a = 0; a < 3; ++a) frame.normal[3 * index + a] = 0.0f;
-      } else {
-        const bool lit = shadowValid[k] && shadow.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
-        c = shader->radiance(points[k], lit);
-        for (int a = 0; a < 3; ++a) frame.normal[3 * index + a] = float(points[k].normal[a]);
-      }
-      for (int a = 0; a < 3; ++a) frame.rgb[3 * index + a] = float(c[a]);
+      const glm::vec3 n = hitLanes >> k & 1u ? normals[k] : glm::vec3(0.0f);
+      float* normal = &frame.normal[3 * index];
+      normal[0] = n.x, normal[1] = n.y, normal[2] = n.z;
+      float* colour = &frame.rgb[3 * index];
+      colour[0] = float(rgb.r[k]), colour[1] = float(rgb.g[k]), colour[2] = float(rgb.b[k]);
     }
   }
 };
@@ -295,9 +328,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   std::optional<HeightfieldTracer::Fan> fan;
   if (const HeightfieldTracer* tracer = scene.exactTerrainFallback())
     fan = tracer->fanFrom(glm::dvec3(rays.origin));
-  const TileRenderer tiles{scene,  rays,     options,       shader,
-                           frame,  fallback, scene.trees(), scene.firstTreeGeomId(),
-                           fan ? &*fan : nullptr};
+  const TileRenderer tiles{scene,    rays,     options, shader, frame,
+                           fallback, scene.firstTreeGeomId(), fan ? &*fan : nullptr};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is

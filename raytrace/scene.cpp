@@ -188,7 +188,7 @@ Scene::Scene(SceneDesc desc, const SceneBuildOptions& options) : impl_(std::make
   s.generateSeconds = secondsSince(generateStart);
 
   const auto shadingStart = std::chrono::steady_clock::now();
-  s.shader.emplace(s.desc.shading, s.desc.seed(), s.heightfield);
+  s.shader.emplace(s.desc.shading, s.desc.seed(), s.heightfield, s.trees);
   s.shadingSeconds = secondsSince(shadingStart);
 
   const auto buildStart = std::chrono::steady_clock::now();

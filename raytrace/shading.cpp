@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include <warpcheck/raytrace/forest.h>
 #include <warpcheck/raytrace/heightfield.h>
 
 namespace warpcheck {
@@ -41,9 +42,58 @@ glm::dvec3 vertexNormal(const Heightfield& hf, int ix, int iy) {
   return glm::normalize(glm::dvec3(-dhdx, -dhdy, 1.0));
 }
 
+// A point's lattice cell of the fine noise: the four corners' table indices (rows j, columns
+// i; the lattice repeats every kFineLatticeSide cells, two's complement wraps negative
+// indices) and the faded weights.
+struct FineCell {
+  uint64_t i0, i1, j0, j1;
+  double u, v;
+};
+
+FineCell fineCell(double x, double y) {
+  const double fx = std::floor(x), fy = std::floor(y);
+  constexpr uint64_t kMask = Shader::kFineLatticeSide - 1;
+  const uint64_t i0 = uint64_t(int64_t(fx)) & kMask, j0 = uint64_t(int64_t(fy)) & kMask;
+  return {i0, (i0 + 1) & kMask, j0, (j0 + 1) & kMask, fade(x - fx), fade(y - fy)};
+}
+
+// Bilinear blend of the corners (column 0/1, row 0/1) with the cell's weights.
+double blendFine(float c00, float c10, float c01, float c11, double u, double v) {
+  const double bottom = c00 + u * (double(c10) - c00);
+  const double top = c01 + u * (double(c11) - c01);
+  return bottom + v * (top - bottom);
+}
+
+// A point's grid cell of the vertex albedo (clamped to the grid): the index of its south-west
+// vertex and the weights.
+struct AlbedoCell {
+  size_t index;
+  double u, v;
+};
+
+AlbedoCell albedoCell(double x, double y, double cellM, int cols, int rows) {
+  const double fx = std::clamp(x / cellM, 0.0, double(cols - 1));
+  const double fy = std::clamp(y / cellM, 0.0, double(rows - 1));
+  const int ix = std::min(int(fx), cols - 2), iy = std::min(int(fy), rows - 2);
+  return {size_t(iy) * size_t(cols) + size_t(ix), fx - ix, fy - iy};
+}
+
+glm::dvec3 blendAlbedo(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c,
+                       const glm::vec3& d, double u, double v) {
+  return glm::mix(glm::mix(glm::dvec3(a), glm::dvec3(b), u),
+                  glm::mix(glm::dvec3(c), glm::dvec3(d), u), v);
+}
+
+// The albedo of a tree part before the fine detail: brown trunks, needles with the tint.
+glm::dvec3 treeBaseAlbedo(SurfaceKind kind, float tint) {
+  if (kind == SurfaceKind::Trunk) return kTrunk;
+  return kNeedles * (1.0 + 0.35 * tint) + glm::dvec3(0.02, 0.015, 0.0) * double(std::max(0.0f, tint));
+}
+
 }  // namespace
 
-Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain)
+Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain,
+               std::span<const TreeInstance> trees)
     : desc_(desc),
       seed_(hashMix(seed ^ 0xC0104Bull)),
       minHeight_(terrain.minHeight()),
@@ -52,7 +102,10 @@ Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrai
       rows_(terrain.rows()),
       cellM_(terrain.cellM()),
       vertexAlbedo_(terrain.vertexCount()),
-      fineLattice_(size_t(kFineLatticeSide) * kFineLatticeSide) {
+      fineLattice_(size_t(kFineLatticeSide) * kFineLatticeSide),
+      treeLooks_(trees.size()) {
+  for (size_t k = 0; k < trees.size(); ++k)
+    treeLooks_[k] = {float(trees[k].cosYaw), float(trees[k].sinYaw), trees[k].tint};
   for (size_t k = 0; k < fineLattice_.size(); ++k)
     fineLattice_[k] = float(2.0 * unitFromHash(hashMix(seed_ + 7 + k)) - 1.0);
   const double az = desc.sunAzimuthDeg * std::numbers::pi / 180.0;
@@ -83,27 +136,17 @@ glm::dvec3 Shader::terrainBaseAlbedo(double x, double y, double z, const glm::dv
 }
 
 glm::dvec3 Shader::interpolatedBaseAlbedo(double x, double y) const {
-  const double fx = std::clamp(x / cellM_, 0.0, double(cols_ - 1));
-  const double fy = std::clamp(y / cellM_, 0.0, double(rows_ - 1));
-  const int ix = std::min(int(fx), cols_ - 2), iy = std::min(int(fy), rows_ - 2);
-  const double u = fx - ix, v = fy - iy;
-  const glm::dvec3 a(vertexAlbedo(ix, iy)), b(vertexAlbedo(ix + 1, iy));
-  const glm::dvec3 c(vertexAlbedo(ix, iy + 1)), d(vertexAlbedo(ix + 1, iy + 1));
-  return glm::mix(glm::mix(a, b, u), glm::mix(c, d, u), v);
+  const AlbedoCell cell = albedoCell(x, y, cellM_, cols_, rows_);
+  const glm::vec3* corner = &vertexAlbedo_[cell.index];
+  const glm::vec3* above = corner + cols_;
+  return blendAlbedo(corner[0], corner[1], above[0], above[1], cell.u, cell.v);
 }
 
 double Shader::fineNoise(double x, double y) const {
-  const double fx = std::floor(x), fy = std::floor(y);
-  const double u = fade(x - fx), v = fade(y - fy);
-  // The lattice repeats every kFineLatticeSide cells (two's complement wraps negative indices).
-  constexpr uint64_t kMask = kFineLatticeSide - 1;
-  const uint64_t i0 = uint64_t(int64_t(fx)) & kMask, i1 = (i0 + 1) & kMask;
-  const uint64_t j0 = uint64_t(int64_t(fy)) & kMask, j1 = (j0 + 1) & kMask;
-  const float* row0 = &fineLattice_[j0 * kFineLatticeSide];
-  const float* row1 = &fineLattice_[j1 * kFineLatticeSide];
-  const double bottom = row0[i0] + u * (double(row0[i1]) - row0[i0]);
-  const double top = row1[i0] + u * (double(row1[i1]) - row1[i0]);
-  return bottom + v * (top - bottom);
+  const FineCell c = fineCell(x, y);
+  const float* row0 = &fineLattice_[c.j0 * kFineLatticeSide];
+  const float* row1 = &fineLattice_[c.j1 * kFineLatticeSide];
+  return blendFine(row0[c.i0], row0[c.i1], row1[c.i0], row1[c.i1], c.u, c.v);
 }
 
 double Shader::fineDetail(double x, double y) const {
@@ -114,17 +157,17 @@ double Shader::fineDetail(double x, double y) const {
 glm::dvec3 Shader::albedo(const SurfacePoint& p) const {
   const double x = p.position.x, y = p.position.y;
   if (p.kind == SurfaceKind::Terrain) return interpolatedBaseAlbedo(x, y) * fineDetail(x, y);
-  if (p.kind == SurfaceKind::Trunk) return kTrunk * fineDetail(x, y);
-  const glm::dvec3 tinted = kNeedles * (1.0 + 0.35 * p.tint) +
-                            glm::dvec3(0.02, 0.015, 0.0) * double(std::max(0.0f, p.tint));
-  return tinted * fineDetail(x, y);
+  return treeBaseAlbedo(p.kind, p.tint) * fineDetail(x, y);
 }
 
 glm::dvec3 Shader::radiance(const SurfacePoint& p, bool sunVisible) const {
-  const double lambert = std::max(0.0, glm::dot(p.normal, sun_));
-  const glm::dvec3 light = vec(desc_.sunRgb) * (sunVisible ? lambert : 0.0) +
-                           vec(desc_.ambientRgb) * (0.5 * (1.0 + p.normal.z));
-  return albedo(p) * light;
+  return albedo(p) * light(p.normal, sunVisible);
+}
+
+glm::dvec3 Shader::light(const glm::dvec3& normal, bool sunVisible) const {
+  const double lambert = std::max(0.0, glm::dot(normal, sun_));
+  return vec(desc_.sunRgb) * (sunVisible ? lambert : 0.0) +
+         vec(desc_.ambientRgb) * (0.5 * (1.0 + normal.z));
 }
 
 glm::dvec3 Shader::sky(const glm::dvec3& direction) const {
@@ -135,6 +178,57 @@ glm::dvec3 Shader::sky(const glm::dvec3& direction) const {
   double glow = std::max(0.0, glm::dot(d, sun_));
   for (int i = 0; i < 6; ++i) glow *= glow;
   return c + vec(desc_.sunRgb) * (0.25 * glow);
+}
+
+void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
+  constexpr int kLanes = HitPacket::kLanes;
+  const double s = desc_.detailScaleM;
+  // Pass 1, the table reads: every lane's four fine-lattice values and, on the terrain, its
+  // cell's four vertex albedos (a 27 MB table on the default scene, mostly cache misses). The
+  // loop does nothing else, so the misses of all 16 lanes are in flight together.
+  float fine[kLanes][4];
+  double fineU[kLanes], fineV[kLanes];
+  glm::vec3 base[kLanes][4];
+  double baseU[kLanes], baseV[kLanes];
+  for (int k = 0; k < kLanes; ++k) {
+    if (!(hits.lanes >> k & 1u)) continue;
+    const FineCell c = fineCell(hits.x[k] / s, hits.y[k] / s);
+    const float* row0 = &fineLattice_[c.j0 * kFineLatticeSide];
+    const float* row1 = &fineLattice_[c.j1 * kFineLatticeSide];
+    fine[k][0] = row0[c.i0], fine[k][1] = row0[c.i1];
+    fine[k][2] = row1[c.i0], fine[k][3] = row1[c.i1];
+    fineU[k] = c.u, fineV[k] = c.v;
+    if (hits.kind[k] != SurfaceKind::Terrain) continue;
+    const AlbedoCell cell = albedoCell(hits.x[k], hits.y[k], cellM_, cols_, rows_);
+    const glm::vec3* corner = &vertexAlbedo_[cell.index];
+    const glm::vec3* above = corner + cols_;
+    base[k][0] = corner[0], base[k][1] = corner[1], base[k][2] = above[0], base[k][3] = above[1];
+    baseU[k] = cell.u, baseV[k] = cell.v;
+  }
+  // Pass 2, the arithmetic of albedo() and radiance(), in their order of operations.
+  const double detailGain = 0.6 * desc_.detailStrength;
+  for (int k = 0; k < kLanes; ++k) {
+    if (!(hits.lanes >> k & 1u)) continue;
+    const double detail =
+        1.0 + detailGain * blendFine(fine[k][0], fine[k][1], fine[k][2], fine[k][3], fineU[k], fineV[k]);
+    const glm::dvec3 albedo =
+        (hits.kind[k] == SurfaceKind::Terrain
+             ? blendAlbedo(base[k][0], base[k][1], base[k][2], base[k][3], baseU[k], baseV[k])
+             : treeBaseAlbedo(hits.kind[k], hits.tint[k])) *
+        detail;
+    const glm::dvec3 c =
+        albedo * light(glm::dvec3(hits.nx[k], hits.ny[k], hits.nz[k]), hits.sunVisible[k]);
+    out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;
+  }
+}
+
+void Shader::skyPacket(uint32_t lanes, const float* dx, const float* dy, const float* dz,
+                       RgbPacket& out) const {
+  for (int k = 0; k < HitPacket::kLanes; ++k) {
+    if (!(lanes >> k & 1u)) continue;
+    const glm::dvec3 c = sky(glm::dvec3(dx[k], dy[k], dz[k]));
+    out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;
+  }
 }
 
 }  // namespace warpcheck

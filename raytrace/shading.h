@@ -10,6 +10,7 @@
 /// interpolated at a hit, which adds only one fine value-noise lookup.
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <span>
 #include <vector>
 
 #include <warpcheck/raytrace/scene_desc.h>
@@ -17,6 +18,7 @@
 namespace warpcheck {
 
 class Heightfield;
+struct TreeInstance;
 
 enum class SurfaceKind { Terrain, Trunk, Foliage };
 
@@ -28,12 +30,39 @@ struct SurfacePoint {
   float tint = 0;  ///< per-tree colour variation in [-1, 1] (TreeInstance::tint)
 };
 
+/// What shading needs of one tree instance, 12 bytes instead of TreeInstance's 64, so the
+/// records a frame's tree hits read stay in cache: the yaw's cos and sin rounded to float
+/// (the renderer turns Embree's float normal with them) and the tint.
+struct TreeLook {
+  float cosYaw = 1, sinYaw = 0, tint = 0;
+};
+
+/// The hits of one 16-ray packet as structures of arrays, for Shader::radiancePacket: the
+/// same inputs as SurfacePoint (position x and y only: the albedo ignores the height) plus
+/// whether the sun is visible. Only the lanes whose bit is set in `lanes` are read.
+struct HitPacket {
+  static constexpr int kLanes = 16;
+  uint32_t lanes = 0;
+  alignas(64) double x[kLanes], y[kLanes];
+  alignas(64) double nx[kLanes], ny[kLanes], nz[kLanes];  ///< unit, facing the viewer
+  float tint[kLanes];
+  SurfaceKind kind[kLanes];
+  bool sunVisible[kLanes];
+};
+
+/// Per-lane RGB of a packet (radiancePacket, skyPacket), structure of arrays.
+struct RgbPacket {
+  alignas(64) double r[HitPacket::kLanes], g[HitPacket::kLanes], b[HitPacket::kLanes];
+};
+
 class Shader {
  public:
   /// Precomputes the terrain's low-frequency albedo at every vertex of `terrain` (parallel
   /// over rows; every vertex depends only on its own inputs, so the result is identical for
   /// any thread count). The shader keeps no reference to `terrain`.
-  Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain);
+  /// Also keeps a TreeLook per tree of `trees` (same order).
+  Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain,
+         std::span<const TreeInstance> trees = {});
 
   /// Unit world direction towards the sun (azimuth clockwise from north, elevation up).
   glm::dvec3 sunDirection() const { return sun_; }
@@ -69,12 +98,28 @@ class Shader {
   /// Sky radiance along a world direction (gradient from horizon to zenith, a sun glow).
   glm::dvec3 sky(const glm::dvec3& direction) const;
 
-  /// Bytes of the precomputed vertex albedo and fine-noise lattice.
+  /// radiance() of every lane of `hits`, bit for bit, in passes over the 16 lanes: first every
+  /// table read of every lane (so the cache misses of all lanes overlap), then the arithmetic.
+  /// Lanes outside hits.lanes are left unset.
+  void radiancePacket(const HitPacket& hits, RgbPacket& out) const;
+  /// sky() of the float directions (a ray packet's, 16 lanes) of the lanes whose bit is set
+  /// in `lanes`, bit for bit.
+  void skyPacket(uint32_t lanes, const float* dx, const float* dy, const float* dz,
+                 RgbPacket& out) const;
+
+  /// The shading record of tree k (TreeInstance order).
+  const TreeLook& treeLook(size_t k) const { return treeLooks_[k]; }
+
+  /// Bytes of the precomputed vertex albedo, fine-noise lattice and tree records.
   size_t bytes() const {
-    return vertexAlbedo_.size() * sizeof(glm::vec3) + fineLattice_.size() * sizeof(float);
+    return vertexAlbedo_.size() * sizeof(glm::vec3) + fineLattice_.size() * sizeof(float) +
+           treeLooks_.size() * sizeof(TreeLook);
   }
 
  private:
+  /// The light a unit normal receives: sun x max(0, n.l) if the sun is visible, plus ambient.
+  glm::dvec3 light(const glm::dvec3& normal, bool sunVisible) const;
+
   ShadingDesc desc_;
   uint64_t seed_;
   double minHeight_, heightRange_;
@@ -83,6 +128,7 @@ class Shader {
   double cellM_ = 1;
   std::vector<glm::vec3> vertexAlbedo_;  // row-major, south row first, like the heights
   std::vector<float> fineLattice_;       // kFineLatticeSide^2 lattice values in [-1, 1]
+  std::vector<TreeLook> treeLooks_;
 };
 
 }  // namespace warpcheck

@@ -1,10 +1,16 @@
 // Shading tests: the terrain albedo precomputed per grid vertex equals the direct evaluation
 // at the vertex, interpolates continuously across cells and close to the direct evaluation
 // between vertices, is identical for any thread count; the fine-detail noise and the sky in
-// closed form (docs/raytrace-notes.md "Shading").
+// closed form; the renderer's packet shading equals the per-hit reference bit for bit and its
+// shadows equal plain rtcOccluded1 rays (docs/raytrace-notes.md "Shading").
+#include <embree3/rtcore.h>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/forest.h>
+#include <warpcheck/raytrace/frame.h>
 #include <warpcheck/raytrace/heightfield.h>
+#include <warpcheck/raytrace/renderer.h>
 #include <warpcheck/raytrace/scene.h>
 #include <warpcheck/raytrace/scene_desc.h>
 #include <warpcheck/raytrace/shading.h>
@@ -183,7 +189,8 @@ TEST(Shading, SceneShaderIsBuiltFromTheSceneDescription) {
       ASSERT_EQ(scene.shader().vertexAlbedo(ix, iy), direct.vertexAlbedo(ix, iy));
   EXPECT_EQ(scene.shader().bytes(),
             hf.vertexCount() * sizeof(glm::vec3) +
-                size_t(Shader::kFineLatticeSide) * Shader::kFineLatticeSide * sizeof(float));
+                size_t(Shader::kFineLatticeSide) * Shader::kFineLatticeSide * sizeof(float) +
+                scene.trees().size() * sizeof(TreeLook));
   EXPECT_GE(scene.shadingSeconds(), 0.0);
 }
 
@@ -261,6 +268,182 @@ TEST(Shading, RadianceIsLambertian) {
   EXPECT_LE(maxAbsDifference(shader.albedo(ground), shader.interpolatedBaseAlbedo(61.3, 42.7) *
                                                         shader.fineDetail(61.3, 42.7)),
             1e-15);
+}
+
+// A uniform double in [lo, hi) from a running hash.
+double uniform(uint64_t& h, double lo, double hi) {
+  h = hashMix(h);
+  return lo + (hi - lo) * unitFromHash(h);
+}
+
+bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// radiancePacket is radiance() lane by lane, bit for bit: random hits of all three kinds,
+// inside and outside the grid (the clamp), at negative coordinates (the lattice wrap), lit and
+// unlit, with random lane masks (lanes outside the mask keep whatever they held).
+TEST(Shading, RadiancePacketEqualsRadianceBitForBit) {
+  const Heightfield hf = makeProceduralHeightfield(bumpyTerrain());
+  const Shader shader(ShadingDesc{}, kSeed, hf);
+  constexpr int kLanes = HitPacket::kLanes;
+  uint64_t h = 3;
+  int checked = 0;
+  for (int packet = 0; packet < 500; ++packet) {
+    HitPacket hits;
+    SurfacePoint points[kLanes];
+    bool lit[kLanes];
+    h = hashMix(h);
+    hits.lanes = packet == 0 ? 0xFFFFu : uint32_t(h & 0xFFFFu);
+    for (int k = 0; k < kLanes; ++k) {
+      SurfacePoint& p = points[k];
+      p.position = {uniform(h, -30.0, 230.0), uniform(h, -30.0, 180.0), uniform(h, 0, 50)};
+      p.normal = glm::normalize(
+          glm::dvec3(uniform(h, -1, 1), uniform(h, -1, 1), uniform(h, -0.3, 1)));
+      p.kind = SurfaceKind(int(uniform(h, 0, 3)));
+      p.tint = float(uniform(h, -1, 1));
+      lit[k] = uniform(h, 0, 1) < 0.5;
+      hits.x[k] = p.position.x, hits.y[k] = p.position.y;
+      hits.nx[k] = p.normal.x, hits.ny[k] = p.normal.y, hits.nz[k] = p.normal.z;
+      hits.kind[k] = p.kind;
+      hits.tint[k] = p.tint;
+      hits.sunVisible[k] = lit[k];
+    }
+    RgbPacket out;
+    for (int k = 0; k < kLanes; ++k) out.r[k] = out.g[k] = out.b[k] = -1.0;
+    shader.radiancePacket(hits, out);
+    for (int k = 0; k < kLanes; ++k) {
+      if (!(hits.lanes >> k & 1u)) {
+        ASSERT_EQ(out.r[k], -1.0) << "lane outside the mask was written";
+        continue;
+      }
+      const glm::dvec3 expected = shader.radiance(points[k], lit[k]);
+      ASSERT_TRUE(sameBits(out.r[k], expected.x) && sameBits(out.g[k], expected.y) &&
+                  sameBits(out.b[k], expected.z))
+          << "packet " << packet << " lane " << k;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 3000);
+}
+
+// skyPacket is sky() of the float directions lane by lane, bit for bit, above and below the
+// horizon and near the sun.
+TEST(Shading, SkyPacketEqualsSkyBitForBit) {
+  const Heightfield hf = makeProceduralHeightfield(flatTerrain());
+  const Shader shader(ShadingDesc{}, kSeed, hf);
+  constexpr int kLanes = HitPacket::kLanes;
+  const glm::dvec3 sun = shader.sunDirection();
+  uint64_t h = 11;
+  for (int packet = 0; packet < 300; ++packet) {
+    float dx[kLanes], dy[kLanes], dz[kLanes];
+    for (int k = 0; k < kLanes; ++k) {
+      glm::dvec3 d(uniform(h, -1, 1), uniform(h, -1, 1), uniform(h, -0.5, 1));
+      if (k % 4 == 0) d = sun + 0.05 * d;  // inside the glow
+      const glm::vec3 scaled(3.7 * d);     // unnormalised, like the renderer's rays
+      dx[k] = scaled.x, dy[k] = scaled.y, dz[k] = scaled.z;
+    }
+    const uint32_t lanes = packet == 0 ? 0xFFFFu : uint32_t(hashMix(h) & 0xFFFFu);
+    RgbPacket out;
+    shader.skyPacket(lanes, dx, dy, dz, out);
+    for (int k = 0; k < kLanes; ++k) {
+      if (!(lanes >> k & 1u)) continue;
+      const glm::dvec3 expected = shader.sky(glm::dvec3(dx[k], dy[k], dz[k]));
+      ASSERT_TRUE(sameBits(out.r[k], expected.x) && sameBits(out.g[k], expected.y) &&
+                  sameBits(out.b[k], expected.z))
+          << "packet " << packet << " lane " << k;
+    }
+  }
+}
+
+// A 600 m square of bumpy terrain, half covered by forest, sun low enough for long shadows.
+SceneDesc forestSceneDesc() {
+  const nlohmann::json j = {{"name", "forest"},
+                            {"terrain",
+                             {{"type", "procedural"},
+                              {"seed", 9},
+                              {"size_m", {600, 600}},
+                              {"cell_m", 4.0},
+                              {"amplitude_m", 30.0},
+                              {"wavelength_m", 200.0},
+                              {"octaves", 3}}},
+                            {"forest",
+                             {{"coverage", 0.5},
+                              {"mask_wavelength_m", 150},
+                              {"spacing_m", 10},
+                              {"density", 0.8},
+                              {"height_m", {8, 20}}}},
+                            {"shading", {{"sun_azimuth_deg", 200}, {"sun_elevation_deg", 20}}}};
+  return parseSceneDesc(j, "forest.json");
+}
+
+// The scene's shader keeps each tree's yaw (cos, sin in float) and tint, in planting order.
+TEST(Shading, TreeLooksAreTheTreesYawAndTint) {
+  const Scene scene(forestSceneDesc());
+  ASSERT_GT(scene.trees().size(), 100u);
+  for (size_t k = 0; k < scene.trees().size(); ++k) {
+    const TreeInstance& tree = scene.trees()[k];
+    const TreeLook& look = scene.shader().treeLook(k);
+    ASSERT_EQ(look.cosYaw, float(tree.cosYaw)) << k;
+    ASSERT_EQ(look.sinYaw, float(tree.sinYaw)) << k;
+    ASSERT_EQ(look.tint, tree.tint) << k;
+  }
+}
+
+// The renderer's shadows are exact ray-traced shadows: a hit pixel is lit (its colour with
+// shadow rays differs from the colour without, which has no sun at all) exactly when it faces
+// the sun and a plain rtcOccluded1 ray from the same offset origin towards the sun is free.
+TEST(Shading, LitPixelsAreThoseAPlainOccludedRayFindsFree) {
+  const Scene scene(forestSceneDesc());
+  const glm::dvec3 sun = scene.shader().sunDirection();
+  Camera camera;
+  camera.intrinsics = Intrinsics::fromHfov(96, 64, 70.0);
+  const double x = 300, y = 420;
+  camera.worldFromCamera =
+      poseFromHeadingPitchRoll({x, y, scene.terrainHeight(x, y) + 35.0}, 200.0, -30.0, 0.0);
+  const Frame shaded = render(scene, camera);
+  const Frame unlit = render(scene, camera, {.shadows = false});
+  const glm::vec3 origin(camera.position());
+  const glm::dmat3 rotation(camera.worldFromCamera);
+  const Intrinsics& in = camera.intrinsics;
+  int lit = 0, shadowed = 0, facingAway = 0, trees = 0;
+  for (int j = 0; j < in.height; ++j) {
+    for (int i = 0; i < in.width; ++i) {
+      const size_t p = size_t(j) * in.width + i;
+      if (std::isinf(shaded.depth[p])) continue;
+      trees += scene.isTree(shaded.geomId[p]);
+      // The renderer's float ray, hit point and shading normal, rebuilt from the frame.
+      const glm::vec3 d(rotation *
+                        glm::dvec3((i + 0.5 - in.cx) / in.fx, (j + 0.5 - in.cy) / in.fy, 1.0));
+      const glm::dvec3 point = glm::dvec3(origin) + double(shaded.depth[p]) * glm::dvec3(d);
+      const glm::dvec3 normal(shaded.normal[3 * p], shaded.normal[3 * p + 1],
+                              shaded.normal[3 * p + 2]);
+      bool expectLit = false;
+      if (glm::dot(normal, sun) > 0) {
+        const glm::vec3 o(point + normal * (0.02 + 1e-5 * double(shaded.depth[p])));
+        RTCRay ray{};
+        ray.org_x = o.x, ray.org_y = o.y, ray.org_z = o.z;
+        ray.dir_x = float(sun.x), ray.dir_y = float(sun.y), ray.dir_z = float(sun.z);
+        ray.tnear = 0.0f;
+        ray.tfar = std::numeric_limits<float>::infinity();
+        ray.mask = 0xFFFFFFFFu;
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        rtcOccluded1(scene.handle(), &context, &ray);
+        expectLit = ray.tfar >= 0.0f;  // Embree sets tfar = -inf when occluded
+        (expectLit ? lit : shadowed) += 1;
+      } else {
+        ++facingAway;
+      }
+      const bool rendered = std::memcmp(&shaded.rgb[3 * p], &unlit.rgb[3 * p], 3 * sizeof(float));
+      ASSERT_EQ(rendered, expectLit) << "pixel " << i << ", " << j;
+    }
+  }
+  // The view holds every case, so the comparison is not vacuous.
+  EXPECT_GT(lit, 200);
+  EXPECT_GT(shadowed, 200);
+  EXPECT_GT(facingAway, 20);
+  EXPECT_GT(trees, 200);  // tree normals are turned by the instance's yaw
+  RecordProperty("lit", lit);
+  RecordProperty("shadowed", shadowed);
 }
 
 }  // namespace
