@@ -23,6 +23,12 @@ void checkWriteSize(int width, int height, int channels) {
   }
 }
 
+// PNG encoding (zlib level 2, the "sub" row filter for every row) instead of libpng's default
+// (level 6, a filter chosen per row by trying all five): 3x faster on the report's images for
+// sizes within a few per cent (docs/report-notes.md). Other formats ignore "png:" attributes.
+constexpr int kPngCompressionLevel = 2;
+constexpr int kPngFilterSub = 0x10;  // libpng's PNG_FILTER_SUB
+
 /// Writes through a temporary file so that a failed or killed write leaves no final file.
 void writeImage(const std::string& path, int width, int height, int channels,
                 OIIO::TypeDesc sourceType, const void* pixels, OIIO::TypeDesc storage) {
@@ -33,7 +39,9 @@ void writeImage(const std::string& path, int width, int height, int channels,
     throw InputError(path, "",
                      fmt::format("no image format for this file extension: {}", OIIO::geterror()));
   }
-  const OIIO::ImageSpec spec(width, height, channels, storage);
+  OIIO::ImageSpec spec(width, height, channels, storage);
+  spec.attribute("png:compressionLevel", kPngCompressionLevel);
+  spec.attribute("png:filter", kPngFilterSub);
   if (!writer->open(out.tempPath(), spec) || !writer->write_image(sourceType, pixels) ||
       !writer->close()) {
     throw RuntimeFailure(fmt::format("cannot write image {}: {}", path, writer->geterror()));
