@@ -3,7 +3,7 @@
 warpcheck_library(raytrace HEADER_DIR raytrace
   HEADERS
     atomic_file.h camera.h embree_handles.h exact_fallback.h exr_io.h file_extension.h forest.h
-    frame.h heightfield.h heightfield_tracer.h image_io.h input_error.h input_file.h
+    frame.h heightfield.h heightfield_tracer.h huge_page_allocator.h image_io.h input_error.h input_file.h
     library_stderr.h renderer.h scene.h scene_desc.h shading.h staged_directory.h strict_json.h
   SOURCES
     atomic_file.cpp camera.cpp embree_handles.cpp exr_io.cpp file_extension.cpp forest.cpp

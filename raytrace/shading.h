@@ -13,6 +13,7 @@
 #include <span>
 #include <vector>
 
+#include <warpcheck/raytrace/huge_page_allocator.h>
 #include <warpcheck/raytrace/scene_desc.h>
 
 namespace warpcheck {
@@ -126,7 +127,9 @@ class Shader {
   glm::dvec3 sun_;
   int cols_ = 0, rows_ = 0;
   double cellM_ = 1;
-  std::vector<glm::vec3> vertexAlbedo_;  // row-major, south row first, like the heights
+  // Row-major, south row first, like the heights; on huge pages (27 MB on the default scene,
+  // read at random: docs/raytrace-notes.md "Shading").
+  std::vector<glm::vec3, HugePageAllocator<glm::vec3>> vertexAlbedo_;
   std::vector<float> fineLattice_;       // kFineLatticeSide^2 lattice values in [-1, 1]
   std::vector<TreeLook> treeLooks_;
 };
