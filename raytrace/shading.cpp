@@ -64,19 +64,36 @@ double blendFine(float c00, float c10, float c01, float c11, double u, double v)
   return bottom + v * (top - bottom);
 }
 
-// A point's grid cell of the vertex albedo (clamped to the grid): the index of its south-west
-// vertex and the weights.
+// A point's grid cell of the vertex albedo from its coordinates in cells (clamped to the
+// grid): the index of its south-west vertex and the weights.
 struct AlbedoCell {
   size_t index;
   double u, v;
 };
 
-AlbedoCell albedoCell(double x, double y, double cellM, int cols, int rows) {
-  const double fx = std::clamp(x / cellM, 0.0, double(cols - 1));
-  const double fy = std::clamp(y / cellM, 0.0, double(rows - 1));
+AlbedoCell albedoCell(double xCells, double yCells, int cols, int rows) {
+  const double fx = std::clamp(xCells, 0.0, double(cols - 1));
+  const double fy = std::clamp(yCells, 0.0, double(rows - 1));
   const int ix = std::min(int(fx), cols - 2), iy = std::min(int(fy), rows - 2);
   return {size_t(iy) * size_t(cols) + size_t(ix), fx - ix, fy - iy};
 }
+
+// x / divisor bit for bit, as a product where the divisor is a power of two (the default
+// 4 m cells and 2 m detail scale): its inverse is then exact and x * inverse is the same
+// exact quotient, rounded once. A division costs several multiplications.
+class ExactDivision {
+ public:
+  explicit ExactDivision(double divisor) : divisor_(divisor) {
+    int exponent = 0;
+    const bool powerOfTwo = std::frexp(divisor, &exponent) == 0.5;
+    if (powerOfTwo && std::isnormal(divisor) && std::isnormal(1.0 / divisor))
+      inverse_ = 1.0 / divisor;
+  }
+  double operator()(double x) const { return inverse_ != 0 ? x * inverse_ : x / divisor_; }
+
+ private:
+  double divisor_, inverse_ = 0;
+};
 
 glm::dvec3 blendAlbedo(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c,
                        const glm::vec3& d, double u, double v) {
@@ -136,7 +153,7 @@ glm::dvec3 Shader::terrainBaseAlbedo(double x, double y, double z, const glm::dv
 }
 
 glm::dvec3 Shader::interpolatedBaseAlbedo(double x, double y) const {
-  const AlbedoCell cell = albedoCell(x, y, cellM_, cols_, rows_);
+  const AlbedoCell cell = albedoCell(x / cellM_, y / cellM_, cols_, rows_);
   const glm::vec3* corner = &vertexAlbedo_[cell.index];
   const glm::vec3* above = corner + cols_;
   return blendAlbedo(corner[0], corner[1], above[0], above[1], cell.u, cell.v);
@@ -182,38 +199,45 @@ glm::dvec3 Shader::sky(const glm::dvec3& direction) const {
 
 void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
   constexpr int kLanes = HitPacket::kLanes;
-  const double s = desc_.detailScaleM;
-  // Pass 1, the table reads: every lane's four fine-lattice values and, on the terrain, its
-  // cell's four vertex albedos (a 27 MB table on the default scene, mostly cache misses). The
-  // loop does nothing else, so the misses of all 16 lanes are in flight together.
-  float fine[kLanes][4];
-  double fineU[kLanes], fineV[kLanes];
-  glm::vec3 base[kLanes][4];
-  double baseU[kLanes], baseV[kLanes];
+  // Pass 1, where each lane reads: its fine-lattice cell and, on the terrain, its grid cell.
+  const ExactDivision byDetailScale(desc_.detailScaleM), byCell(cellM_);
+  FineCell fineCells[kLanes];
+  AlbedoCell albedoCells[kLanes];
+  uint32_t terrainLanes = 0;
   for (int k = 0; k < kLanes; ++k) {
     if (!(hits.lanes >> k & 1u)) continue;
-    const FineCell c = fineCell(hits.x[k] / s, hits.y[k] / s);
+    fineCells[k] = fineCell(byDetailScale(hits.x[k]), byDetailScale(hits.y[k]));
+    if (hits.kind[k] != SurfaceKind::Terrain) continue;
+    albedoCells[k] = albedoCell(byCell(hits.x[k]), byCell(hits.y[k]), cols_, rows_);
+    terrainLanes |= 1u << k;
+  }
+  // Pass 2, the table reads alone: four fine-lattice values per lane and four vertex albedos
+  // per terrain lane (a 27 MB table on the default scene, mostly cache misses). A loop with
+  // nothing else in it keeps the misses of all 16 lanes in flight together.
+  float fine[kLanes][4];
+  glm::vec3 base[kLanes][4];
+  for (int k = 0; k < kLanes; ++k) {
+    if (!(hits.lanes >> k & 1u)) continue;
+    const FineCell& c = fineCells[k];
     const float* row0 = &fineLattice_[c.j0 * kFineLatticeSide];
     const float* row1 = &fineLattice_[c.j1 * kFineLatticeSide];
-    fine[k][0] = row0[c.i0], fine[k][1] = row0[c.i1];
-    fine[k][2] = row1[c.i0], fine[k][3] = row1[c.i1];
-    fineU[k] = c.u, fineV[k] = c.v;
-    if (hits.kind[k] != SurfaceKind::Terrain) continue;
-    const AlbedoCell cell = albedoCell(hits.x[k], hits.y[k], cellM_, cols_, rows_);
-    const glm::vec3* corner = &vertexAlbedo_[cell.index];
+    fine[k][0] = row0[c.i0], fine[k][1] = row0[c.i1], fine[k][2] = row1[c.i0], fine[k][3] = row1[c.i1];
+    if (!(terrainLanes >> k & 1u)) continue;
+    const glm::vec3* corner = &vertexAlbedo_[albedoCells[k].index];
     const glm::vec3* above = corner + cols_;
     base[k][0] = corner[0], base[k][1] = corner[1], base[k][2] = above[0], base[k][3] = above[1];
-    baseU[k] = cell.u, baseV[k] = cell.v;
   }
-  // Pass 2, the arithmetic of albedo() and radiance(), in their order of operations.
+  // Pass 3, the arithmetic of albedo() and radiance(), in their order of operations.
   const double detailGain = 0.6 * desc_.detailStrength;
   for (int k = 0; k < kLanes; ++k) {
     if (!(hits.lanes >> k & 1u)) continue;
+    const FineCell& f = fineCells[k];
     const double detail =
-        1.0 + detailGain * blendFine(fine[k][0], fine[k][1], fine[k][2], fine[k][3], fineU[k], fineV[k]);
+        1.0 + detailGain * blendFine(fine[k][0], fine[k][1], fine[k][2], fine[k][3], f.u, f.v);
+    const AlbedoCell& a = albedoCells[k];
     const glm::dvec3 albedo =
-        (hits.kind[k] == SurfaceKind::Terrain
-             ? blendAlbedo(base[k][0], base[k][1], base[k][2], base[k][3], baseU[k], baseV[k])
+        (terrainLanes >> k & 1u
+             ? blendAlbedo(base[k][0], base[k][1], base[k][2], base[k][3], a.u, a.v)
              : treeBaseAlbedo(hits.kind[k], hits.tint[k])) *
         detail;
     const glm::dvec3 c =

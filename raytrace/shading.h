@@ -99,9 +99,9 @@ class Shader {
   /// Sky radiance along a world direction (gradient from horizon to zenith, a sun glow).
   glm::dvec3 sky(const glm::dvec3& direction) const;
 
-  /// radiance() of every lane of `hits`, bit for bit, in passes over the 16 lanes: first every
-  /// table read of every lane (so the cache misses of all lanes overlap), then the arithmetic.
-  /// Lanes outside hits.lanes are left unset.
+  /// radiance() of every lane of `hits`, bit for bit, in passes over the 16 lanes: where each
+  /// lane reads, then every table read of every lane (so the cache misses of all lanes
+  /// overlap), then the arithmetic. Lanes outside hits.lanes are left unset.
   void radiancePacket(const HitPacket& hits, RgbPacket& out) const;
   /// sky() of the float directions (a ray packet's, 16 lanes) of the lanes whose bit is set
   /// in `lanes`, bit for bit.

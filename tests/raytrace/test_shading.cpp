@@ -280,10 +280,17 @@ bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 // radiancePacket is radiance() lane by lane, bit for bit: random hits of all three kinds,
 // inside and outside the grid (the clamp), at negative coordinates (the lattice wrap), lit and
-// unlit, with random lane masks (lanes outside the mask keep whatever they held).
-TEST(Shading, RadiancePacketEqualsRadianceBitForBit) {
-  const Heightfield hf = makeProceduralHeightfield(bumpyTerrain());
-  const Shader shader(ShadingDesc{}, kSeed, hf);
+// unlit, with random lane masks (lanes outside the mask keep whatever they held); for cell
+// sizes and detail scales that are powers of two (the packet multiplies by their exact
+// inverse) and that are not (it divides).
+void expectRadiancePacketEqualsRadiance(double cellM, double detailScaleM) {
+  ProceduralTerrainDesc terrain = bumpyTerrain();
+  terrain.cellM = cellM;
+  const Heightfield hf = makeProceduralHeightfield(terrain);
+  ShadingDesc desc;
+  desc.detailScaleM = detailScaleM;
+  const Shader shader(desc, kSeed, hf);
+  SCOPED_TRACE(testing::Message() << "cell " << cellM << " m, detail scale " << detailScaleM);
   constexpr int kLanes = HitPacket::kLanes;
   uint64_t h = 3;
   int checked = 0;
@@ -323,6 +330,12 @@ TEST(Shading, RadiancePacketEqualsRadianceBitForBit) {
     }
   }
   EXPECT_GT(checked, 3000);
+}
+
+TEST(Shading, RadiancePacketEqualsRadianceBitForBit) {
+  expectRadiancePacketEqualsRadiance(4.0, 2.0);   // the default scene's: powers of two
+  expectRadiancePacketEqualsRadiance(5.0, 3.0);   // neither
+  expectRadiancePacketEqualsRadiance(0.5, 0.75);  // a power of two below one, and not
 }
 
 // skyPacket is sky() of the float directions lane by lane, bit for bit, above and below the
