@@ -107,6 +107,33 @@ glm::dvec3 treeBaseAlbedo(SurfaceKind kind, float tint) {
   return kNeedles * (1.0 + 0.35 * tint) + glm::dvec3(0.02, 0.015, 0.0) * double(std::max(0.0f, tint));
 }
 
+// The lights and sky colours as vectors, converted once per packet instead of once per lane.
+struct Lighting {
+  glm::dvec3 sun, sunRgb, ambientRgb, skyHorizonRgb, skyZenithRgb;
+};
+
+Lighting lightingOf(const ShadingDesc& desc, const glm::dvec3& sun) {
+  return {sun, vec(desc.sunRgb), vec(desc.ambientRgb), vec(desc.skyHorizonRgb),
+          vec(desc.skyZenithRgb)};
+}
+
+// The light a unit normal receives: sun x max(0, n.l) if the sun is visible, plus the
+// ambient sky fill x (1 + n.z) / 2.
+glm::dvec3 lightOf(const Lighting& l, const glm::dvec3& normal, bool sunVisible) {
+  const double lambert = std::max(0.0, glm::dot(normal, l.sun));
+  return l.sunRgb * (sunVisible ? lambert : 0.0) + l.ambientRgb * (0.5 * (1.0 + normal.z));
+}
+
+glm::dvec3 skyOf(const Lighting& l, const glm::dvec3& direction) {
+  const glm::dvec3 d = glm::normalize(direction);
+  const double up = std::clamp(d.z, 0.0, 1.0);
+  const glm::dvec3 c = glm::mix(l.skyHorizonRgb, l.skyZenithRgb, std::sqrt(up));
+  // Sun glow cos^64 by six squarings (std::pow costs more than the rest of the sky).
+  double glow = std::max(0.0, glm::dot(d, l.sun));
+  for (int i = 0; i < 6; ++i) glow *= glow;
+  return c + l.sunRgb * (0.25 * glow);
+}
+
 }  // namespace
 
 Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain,
@@ -178,23 +205,11 @@ glm::dvec3 Shader::albedo(const SurfacePoint& p) const {
 }
 
 glm::dvec3 Shader::radiance(const SurfacePoint& p, bool sunVisible) const {
-  return albedo(p) * light(p.normal, sunVisible);
-}
-
-glm::dvec3 Shader::light(const glm::dvec3& normal, bool sunVisible) const {
-  const double lambert = std::max(0.0, glm::dot(normal, sun_));
-  return vec(desc_.sunRgb) * (sunVisible ? lambert : 0.0) +
-         vec(desc_.ambientRgb) * (0.5 * (1.0 + normal.z));
+  return albedo(p) * lightOf(lightingOf(desc_, sun_), p.normal, sunVisible);
 }
 
 glm::dvec3 Shader::sky(const glm::dvec3& direction) const {
-  const glm::dvec3 d = glm::normalize(direction);
-  const double up = std::clamp(d.z, 0.0, 1.0);
-  glm::dvec3 c = glm::mix(vec(desc_.skyHorizonRgb), vec(desc_.skyZenithRgb), std::sqrt(up));
-  // Sun glow cos^64 by six squarings (std::pow costs more than the rest of the sky).
-  double glow = std::max(0.0, glm::dot(d, sun_));
-  for (int i = 0; i < 6; ++i) glow *= glow;
-  return c + vec(desc_.sunRgb) * (0.25 * glow);
+  return skyOf(lightingOf(desc_, sun_), direction);
 }
 
 void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
@@ -229,6 +244,7 @@ void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
   }
   // Pass 3, the arithmetic of albedo() and radiance(), in their order of operations.
   const double detailGain = 0.6 * desc_.detailStrength;
+  const Lighting lighting = lightingOf(desc_, sun_);
   for (int k = 0; k < kLanes; ++k) {
     if (!(hits.lanes >> k & 1u)) continue;
     const FineCell& f = fineCells[k];
@@ -241,16 +257,17 @@ void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
              : treeBaseAlbedo(hits.kind[k], hits.tint[k])) *
         detail;
     const glm::dvec3 c =
-        albedo * light(glm::dvec3(hits.nx[k], hits.ny[k], hits.nz[k]), hits.sunVisible[k]);
+        albedo * lightOf(lighting, glm::dvec3(hits.nx[k], hits.ny[k], hits.nz[k]), hits.sunVisible[k]);
     out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;
   }
 }
 
 void Shader::skyPacket(uint32_t lanes, const float* dx, const float* dy, const float* dz,
                        RgbPacket& out) const {
+  const Lighting lighting = lightingOf(desc_, sun_);
   for (int k = 0; k < HitPacket::kLanes; ++k) {
     if (!(lanes >> k & 1u)) continue;
-    const glm::dvec3 c = sky(glm::dvec3(dx[k], dy[k], dz[k]));
+    const glm::dvec3 c = skyOf(lighting, glm::dvec3(dx[k], dy[k], dz[k]));
     out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;
   }
 }

@@ -118,9 +118,6 @@ class Shader {
   }
 
  private:
-  /// The light a unit normal receives: sun x max(0, n.l) if the sun is visible, plus ambient.
-  glm::dvec3 light(const glm::dvec3& normal, bool sunVisible) const;
-
   ShadingDesc desc_;
   uint64_t seed_;
   double minHeight_, heightRange_;
