@@ -131,6 +131,10 @@ void writeExrChannels(const std::string& path, int width, int height,
   try {
     Imf::Header header(width, height);
     header.compression() = Imf::ZIP_COMPRESSION;
+    // zlib level 1: on float channels (the worst-frame EXR's 17) deflate's deeper searches
+    // find almost nothing: 10 % less CPU than OpenEXR's default level for 0.6 % more bytes
+    // (docs/performance.md). Still ZIP, lossless, as docs/design.md specifies.
+    header.zipCompressionLevel() = 1;
     for (const auto& [name, v] : attributes.doubles) header.insert(name, Imf::DoubleAttribute(v));
     for (const auto& [name, v] : attributes.ints) header.insert(name, Imf::IntAttribute(v));
     for (const auto& [name, v] : attributes.strings) header.insert(name, Imf::StringAttribute(v));
