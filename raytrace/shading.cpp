@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include <warpcheck/raytrace/forest.h>
 #include <warpcheck/raytrace/heightfield.h>
 
 namespace warpcheck {
@@ -41,9 +42,102 @@ glm::dvec3 vertexNormal(const Heightfield& hf, int ix, int iy) {
   return glm::normalize(glm::dvec3(-dhdx, -dhdy, 1.0));
 }
 
+// A point's lattice cell of the fine noise: the four corners' table indices (rows j, columns
+// i; the lattice repeats every kFineLatticeSide cells, two's complement wraps negative
+// indices) and the faded weights.
+struct FineCell {
+  uint64_t i0, i1, j0, j1;
+  double u, v;
+};
+
+FineCell fineCell(double x, double y) {
+  const double fx = std::floor(x), fy = std::floor(y);
+  constexpr uint64_t kMask = Shader::kFineLatticeSide - 1;
+  const uint64_t i0 = uint64_t(int64_t(fx)) & kMask, j0 = uint64_t(int64_t(fy)) & kMask;
+  return {i0, (i0 + 1) & kMask, j0, (j0 + 1) & kMask, fade(x - fx), fade(y - fy)};
+}
+
+// Bilinear blend of the corners (column 0/1, row 0/1) with the cell's weights.
+double blendFine(float c00, float c10, float c01, float c11, double u, double v) {
+  const double bottom = c00 + u * (double(c10) - c00);
+  const double top = c01 + u * (double(c11) - c01);
+  return bottom + v * (top - bottom);
+}
+
+// A point's grid cell of the vertex albedo from its coordinates in cells (clamped to the
+// grid): the index of its south-west vertex and the weights.
+struct AlbedoCell {
+  size_t index;
+  double u, v;
+};
+
+AlbedoCell albedoCell(double xCells, double yCells, int cols, int rows) {
+  const double fx = std::clamp(xCells, 0.0, double(cols - 1));
+  const double fy = std::clamp(yCells, 0.0, double(rows - 1));
+  const int ix = std::min(int(fx), cols - 2), iy = std::min(int(fy), rows - 2);
+  return {size_t(iy) * size_t(cols) + size_t(ix), fx - ix, fy - iy};
+}
+
+// x / divisor bit for bit, as a product where the divisor is a power of two (the default
+// 4 m cells and 2 m detail scale): its inverse is then exact and x * inverse is the same
+// exact quotient, rounded once. A division costs several multiplications.
+class ExactDivision {
+ public:
+  explicit ExactDivision(double divisor) : divisor_(divisor) {
+    int exponent = 0;
+    const bool powerOfTwo = std::frexp(divisor, &exponent) == 0.5;
+    if (powerOfTwo && std::isnormal(divisor) && std::isnormal(1.0 / divisor))
+      inverse_ = 1.0 / divisor;
+  }
+  double operator()(double x) const { return inverse_ != 0 ? x * inverse_ : x / divisor_; }
+
+ private:
+  double divisor_, inverse_ = 0;
+};
+
+glm::dvec3 blendAlbedo(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c,
+                       const glm::vec3& d, double u, double v) {
+  return glm::mix(glm::mix(glm::dvec3(a), glm::dvec3(b), u),
+                  glm::mix(glm::dvec3(c), glm::dvec3(d), u), v);
+}
+
+// The albedo of a tree part before the fine detail: brown trunks, needles with the tint.
+glm::dvec3 treeBaseAlbedo(SurfaceKind kind, float tint) {
+  if (kind == SurfaceKind::Trunk) return kTrunk;
+  return kNeedles * (1.0 + 0.35 * tint) + glm::dvec3(0.02, 0.015, 0.0) * double(std::max(0.0f, tint));
+}
+
+// The lights and sky colours as vectors, converted once per packet instead of once per lane.
+struct Lighting {
+  glm::dvec3 sun, sunRgb, ambientRgb, skyHorizonRgb, skyZenithRgb;
+};
+
+Lighting lightingOf(const ShadingDesc& desc, const glm::dvec3& sun) {
+  return {sun, vec(desc.sunRgb), vec(desc.ambientRgb), vec(desc.skyHorizonRgb),
+          vec(desc.skyZenithRgb)};
+}
+
+// The light a unit normal receives: sun x max(0, n.l) if the sun is visible, plus the
+// ambient sky fill x (1 + n.z) / 2.
+glm::dvec3 lightOf(const Lighting& l, const glm::dvec3& normal, bool sunVisible) {
+  const double lambert = std::max(0.0, glm::dot(normal, l.sun));
+  return l.sunRgb * (sunVisible ? lambert : 0.0) + l.ambientRgb * (0.5 * (1.0 + normal.z));
+}
+
+glm::dvec3 skyOf(const Lighting& l, const glm::dvec3& direction) {
+  const glm::dvec3 d = glm::normalize(direction);
+  const double up = std::clamp(d.z, 0.0, 1.0);
+  const glm::dvec3 c = glm::mix(l.skyHorizonRgb, l.skyZenithRgb, std::sqrt(up));
+  // Sun glow cos^64 by six squarings (std::pow costs more than the rest of the sky).
+  double glow = std::max(0.0, glm::dot(d, l.sun));
+  for (int i = 0; i < 6; ++i) glow *= glow;
+  return c + l.sunRgb * (0.25 * glow);
+}
+
 }  // namespace
 
-Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain)
+Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrain,
+               std::span<const TreeInstance> trees)
     : desc_(desc),
       seed_(hashMix(seed ^ 0xC0104Bull)),
       minHeight_(terrain.minHeight()),
@@ -52,7 +146,10 @@ Shader::Shader(const ShadingDesc& desc, uint64_t seed, const Heightfield& terrai
       rows_(terrain.rows()),
       cellM_(terrain.cellM()),
       vertexAlbedo_(terrain.vertexCount()),
-      fineLattice_(size_t(kFineLatticeSide) * kFineLatticeSide) {
+      fineLattice_(size_t(kFineLatticeSide) * kFineLatticeSide),
+      treeLooks_(trees.size()) {
+  for (size_t k = 0; k < trees.size(); ++k)
+    treeLooks_[k] = {float(trees[k].cosYaw), float(trees[k].sinYaw), trees[k].tint};
   for (size_t k = 0; k < fineLattice_.size(); ++k)
     fineLattice_[k] = float(2.0 * unitFromHash(hashMix(seed_ + 7 + k)) - 1.0);
   const double az = desc.sunAzimuthDeg * std::numbers::pi / 180.0;
@@ -83,27 +180,17 @@ glm::dvec3 Shader::terrainBaseAlbedo(double x, double y, double z, const glm::dv
 }
 
 glm::dvec3 Shader::interpolatedBaseAlbedo(double x, double y) const {
-  const double fx = std::clamp(x / cellM_, 0.0, double(cols_ - 1));
-  const double fy = std::clamp(y / cellM_, 0.0, double(rows_ - 1));
-  const int ix = std::min(int(fx), cols_ - 2), iy = std::min(int(fy), rows_ - 2);
-  const double u = fx - ix, v = fy - iy;
-  const glm::dvec3 a(vertexAlbedo(ix, iy)), b(vertexAlbedo(ix + 1, iy));
-  const glm::dvec3 c(vertexAlbedo(ix, iy + 1)), d(vertexAlbedo(ix + 1, iy + 1));
-  return glm::mix(glm::mix(a, b, u), glm::mix(c, d, u), v);
+  const AlbedoCell cell = albedoCell(x / cellM_, y / cellM_, cols_, rows_);
+  const glm::vec3* corner = &vertexAlbedo_[cell.index];
+  const glm::vec3* above = corner + cols_;
+  return blendAlbedo(corner[0], corner[1], above[0], above[1], cell.u, cell.v);
 }
 
 double Shader::fineNoise(double x, double y) const {
-  const double fx = std::floor(x), fy = std::floor(y);
-  const double u = fade(x - fx), v = fade(y - fy);
-  // The lattice repeats every kFineLatticeSide cells (two's complement wraps negative indices).
-  constexpr uint64_t kMask = kFineLatticeSide - 1;
-  const uint64_t i0 = uint64_t(int64_t(fx)) & kMask, i1 = (i0 + 1) & kMask;
-  const uint64_t j0 = uint64_t(int64_t(fy)) & kMask, j1 = (j0 + 1) & kMask;
-  const float* row0 = &fineLattice_[j0 * kFineLatticeSide];
-  const float* row1 = &fineLattice_[j1 * kFineLatticeSide];
-  const double bottom = row0[i0] + u * (double(row0[i1]) - row0[i0]);
-  const double top = row1[i0] + u * (double(row1[i1]) - row1[i0]);
-  return bottom + v * (top - bottom);
+  const FineCell c = fineCell(x, y);
+  const float* row0 = &fineLattice_[c.j0 * kFineLatticeSide];
+  const float* row1 = &fineLattice_[c.j1 * kFineLatticeSide];
+  return blendFine(row0[c.i0], row0[c.i1], row1[c.i0], row1[c.i1], c.u, c.v);
 }
 
 double Shader::fineDetail(double x, double y) const {
@@ -114,27 +201,75 @@ double Shader::fineDetail(double x, double y) const {
 glm::dvec3 Shader::albedo(const SurfacePoint& p) const {
   const double x = p.position.x, y = p.position.y;
   if (p.kind == SurfaceKind::Terrain) return interpolatedBaseAlbedo(x, y) * fineDetail(x, y);
-  if (p.kind == SurfaceKind::Trunk) return kTrunk * fineDetail(x, y);
-  const glm::dvec3 tinted = kNeedles * (1.0 + 0.35 * p.tint) +
-                            glm::dvec3(0.02, 0.015, 0.0) * double(std::max(0.0f, p.tint));
-  return tinted * fineDetail(x, y);
+  return treeBaseAlbedo(p.kind, p.tint) * fineDetail(x, y);
 }
 
 glm::dvec3 Shader::radiance(const SurfacePoint& p, bool sunVisible) const {
-  const double lambert = std::max(0.0, glm::dot(p.normal, sun_));
-  const glm::dvec3 light = vec(desc_.sunRgb) * (sunVisible ? lambert : 0.0) +
-                           vec(desc_.ambientRgb) * (0.5 * (1.0 + p.normal.z));
-  return albedo(p) * light;
+  return albedo(p) * lightOf(lightingOf(desc_, sun_), p.normal, sunVisible);
 }
 
 glm::dvec3 Shader::sky(const glm::dvec3& direction) const {
-  const glm::dvec3 d = glm::normalize(direction);
-  const double up = std::clamp(d.z, 0.0, 1.0);
-  glm::dvec3 c = glm::mix(vec(desc_.skyHorizonRgb), vec(desc_.skyZenithRgb), std::sqrt(up));
-  // Sun glow cos^64 by six squarings (std::pow costs more than the rest of the sky).
-  double glow = std::max(0.0, glm::dot(d, sun_));
-  for (int i = 0; i < 6; ++i) glow *= glow;
-  return c + vec(desc_.sunRgb) * (0.25 * glow);
+  return skyOf(lightingOf(desc_, sun_), direction);
+}
+
+void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
+  constexpr int kLanes = HitPacket::kLanes;
+  // Pass 1, where each lane reads: its fine-lattice cell and, on the terrain, its grid cell.
+  const ExactDivision byDetailScale(desc_.detailScaleM), byCell(cellM_);
+  FineCell fineCells[kLanes];
+  AlbedoCell albedoCells[kLanes];
+  uint32_t terrainLanes = 0;
+  for (int k = 0; k < kLanes; ++k) {
+    if (!(hits.lanes >> k & 1u)) continue;
+    fineCells[k] = fineCell(byDetailScale(hits.x[k]), byDetailScale(hits.y[k]));
+    if (hits.kind[k] != SurfaceKind::Terrain) continue;
+    albedoCells[k] = albedoCell(byCell(hits.x[k]), byCell(hits.y[k]), cols_, rows_);
+    terrainLanes |= 1u << k;
+  }
+  // Pass 2, the table reads alone: four fine-lattice values per lane and four vertex albedos
+  // per terrain lane (a 27 MB table on the default scene, mostly cache misses). A loop with
+  // nothing else in it keeps the misses of all 16 lanes in flight together.
+  float fine[kLanes][4];
+  glm::vec3 base[kLanes][4];
+  for (int k = 0; k < kLanes; ++k) {
+    if (!(hits.lanes >> k & 1u)) continue;
+    const FineCell& c = fineCells[k];
+    const float* row0 = &fineLattice_[c.j0 * kFineLatticeSide];
+    const float* row1 = &fineLattice_[c.j1 * kFineLatticeSide];
+    fine[k][0] = row0[c.i0], fine[k][1] = row0[c.i1], fine[k][2] = row1[c.i0], fine[k][3] = row1[c.i1];
+    if (!(terrainLanes >> k & 1u)) continue;
+    const glm::vec3* corner = &vertexAlbedo_[albedoCells[k].index];
+    const glm::vec3* above = corner + cols_;
+    base[k][0] = corner[0], base[k][1] = corner[1], base[k][2] = above[0], base[k][3] = above[1];
+  }
+  // Pass 3, the arithmetic of albedo() and radiance(), in their order of operations.
+  const double detailGain = 0.6 * desc_.detailStrength;
+  const Lighting lighting = lightingOf(desc_, sun_);
+  for (int k = 0; k < kLanes; ++k) {
+    if (!(hits.lanes >> k & 1u)) continue;
+    const FineCell& f = fineCells[k];
+    const double detail =
+        1.0 + detailGain * blendFine(fine[k][0], fine[k][1], fine[k][2], fine[k][3], f.u, f.v);
+    const AlbedoCell& a = albedoCells[k];
+    const glm::dvec3 albedo =
+        (terrainLanes >> k & 1u
+             ? blendAlbedo(base[k][0], base[k][1], base[k][2], base[k][3], a.u, a.v)
+             : treeBaseAlbedo(hits.kind[k], hits.tint[k])) *
+        detail;
+    const glm::dvec3 c =
+        albedo * lightOf(lighting, glm::dvec3(hits.nx[k], hits.ny[k], hits.nz[k]), hits.sunVisible[k]);
+    out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;
+  }
+}
+
+void Shader::skyPacket(uint32_t lanes, const float* dx, const float* dy, const float* dz,
+                       RgbPacket& out) const {
+  const Lighting lighting = lightingOf(desc_, sun_);
+  for (int k = 0; k < HitPacket::kLanes; ++k) {
+    if (!(lanes >> k & 1u)) continue;
+    const glm::dvec3 c = skyOf(lighting, glm::dvec3(dx[k], dy[k], dz[k]));
+    out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;
+  }
 }
 
 }  // namespace warpcheck
