@@ -1,22 +1,21 @@
 #include <warpcheck/validate/frame_depth_store.h>
 
-#include <sys/mman.h>
+#include <warpcheck/raytrace/huge_page_allocator.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <cstring>
-#include <new>
 
 namespace warpcheck {
 
 namespace {
 
-constexpr size_t kHugePageBytes = size_t(2) << 20;  // x86-64's transparent huge page
-constexpr size_t kChunkBytes = size_t(64) << 20;
+constexpr size_t kChunkFloats = (size_t(64) << 20) / sizeof(float);
 
 }  // namespace
 
-void FrameDepthStore::FreeChunk::operator()(float* p) const { std::free(p); }
+void FrameDepthStore::FreeChunk::operator()(float* p) const {
+  HugePageAllocator<float>().deallocate(p, floats);
+}
 
 FrameDepthStore::FrameDepthStore(size_t budgetBytes) : budgetBytes_(budgetBytes) {}
 
@@ -37,14 +36,9 @@ std::span<const float> FrameDepthStore::find(int frame) const {
 
 float* FrameDepthStore::reserve(size_t count) {
   if (chunks_.empty() || usedFloats_ + count > chunkFloats_) {
-    // Whole huge pages, aligned to one, so every page of the chunk can be a huge page.
-    const size_t bytes = std::max(kChunkBytes, (count * sizeof(float) + kHugePageBytes - 1) /
-                                                   kHugePageBytes * kHugePageBytes);
-    void* memory = std::aligned_alloc(kHugePageBytes, bytes);
-    if (!memory) throw std::bad_alloc();
-    madvise(memory, bytes, MADV_HUGEPAGE);  // a hint: without THP the chunk has small pages
-    chunks_.emplace_back(static_cast<float*>(memory));
-    chunkFloats_ = bytes / sizeof(float);
+    const size_t floats = std::max(kChunkFloats, count);
+    chunks_.emplace_back(HugePageAllocator<float>().allocate(floats), FreeChunk{floats});
+    chunkFloats_ = floats;
     usedFloats_ = 0;
   }
   float* at = chunks_.back().get() + usedFloats_;

@@ -3,9 +3,9 @@
 ///
 /// A paper run keeps about 900 frames (270 MB at 320x240). Copied into vectors of their own,
 /// every page of them is faulted in one by one — 67 000 page faults, most of the run's kernel
-/// time, on the thread that drives the sequence. Here they are copied into 64 MB chunks that
-/// the kernel is asked to back with transparent huge pages (madvise; a hint, honoured where
-/// THP is "always" or "madvise"), so a chunk costs a few dozen faults.
+/// time, on the thread that drives the sequence. Here they are copied into 64 MB chunks from
+/// HugePageAllocator (raytrace/huge_page_allocator.h: transparent huge pages where the kernel
+/// grants them), so a chunk costs a few dozen faults.
 #include <cstddef>
 #include <map>
 #include <memory>
@@ -27,7 +27,8 @@ class FrameDepthStore {
   std::span<const float> find(int frame) const;
 
  private:
-  struct FreeChunk {
+  struct FreeChunk {  // gives a chunk back to HugePageAllocator
+    size_t floats = 0;
     void operator()(float* p) const;
   };
   float* reserve(size_t count);
