@@ -587,21 +587,10 @@ bool HeightfieldTracer::mayChangeSide(const Fan& fan, const glm::dvec3& directio
   return sidesDiffer(fan.origin, direction, span, sideNearFan(fan, direction, span.begin));
 }
 
-[[gnu::always_inline]] inline bool HeightfieldTracer::riseThroughTopExcluded(const Fan& fan,
-                                                                             const glm::dvec3& d,
-                                                                             double tNear) const {
-  // risesOutThroughTop's first test, which is false for most segments (they run down).
-  const double x0 = xLines_.front(), x1 = xLines_.back(), y0 = yLines_.front(), y1 = yLines_.back();
-  const glm::dvec3& o = fan.origin;
-  const bool inside = o.x >= x0 && o.x <= x1 && o.y >= y0 && o.y <= y1 &&
-                      o.z >= double(minHeight_) && o.z <= double(maxHeight_);
-  return !(d.z > 0) || !inside || tNear != 0;
-}
-
 uint32_t HeightfieldTracer::mayChangeSideLanes(const Fan& fan, const SegmentLanes& lanes) const {
-  // mayChangeSide(fan, ...) unrolled for the common segment: it cannot rise out through the
-  // top, lies inside the box (so the clip is [tNear, tFar]) and the fan proves its start's
-  // side. Its end's side is then all that is left, and those look-ups go as one batch. Any
+  // mayChangeSide(fan, ...) unrolled for the common segment: it lies inside the box (so it
+  // cannot rise out through the top, and the clip is [tNear, tFar]) and the fan proves its
+  // start's side. Its end's side is then all that is left, and those look-ups go as one batch. Any
   // other lane takes mayChangeSide itself, so every decision is the same.
   const glm::dvec3 lo(xLines_.front(), yLines_.front(), double(minHeight_));
   const glm::dvec3 hi(xLines_.back(), yLines_.back(), double(maxHeight_));
@@ -614,8 +603,9 @@ uint32_t HeightfieldTracer::mayChangeSideLanes(const Fan& fan, const SegmentLane
     if (!((lanes.mask >> k) & 1u)) continue;
     const glm::dvec3 d(lanes.dirX[k], lanes.dirY[k], lanes.dirZ[k]);
     const double tNear = lanes.tNear[k];
-    const bool common = riseThroughTopExcluded(fan, d, tNear) &&
-                        spanInsideBox(fan.origin, d, tNear, tFar, lo, hi) && tNear <= tFar;
+    // A span inside the box ends below its top, so it cannot rise out through it either. (An
+    // empty span, tNear > tFar, is mayChangeSide's "false"; left to it.)
+    const bool common = spanInsideBox(fan.origin, d, tNear, tFar, lo, hi) && tNear <= tFar;
     startSide[k] = common ? sideNearFan(fan, d, tNear) : 2;
     if (startSide[k] == 2) {
       result |= uint32_t(mayChangeSide(fan, d, tNear, tFar)) << k;

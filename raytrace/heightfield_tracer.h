@@ -97,8 +97,6 @@ class HeightfieldTracer {
   static int sideAbove(const glm::dvec3& p, double surface);
   /// surfaceHeights for eight points in AVX-512 (only called where the CPU has it).
   void surfaceHeights8(const double* x, const double* y, double* out) const;
-  /// True where risesOutThroughTop(fan.origin, d, tNear, ...) is false whatever tFar.
-  bool riseThroughTopExcluded(const Fan& fan, const glm::dvec3& d, double tNear) const;
   /// The side of origin + t * direction if `fan` proves it, else 2 (unknown).
   int sideNearFan(const Fan& fan, const glm::dvec3& direction, double t) const;
   /// mayChangeSide on the clipped span with the start's side given (or 2: look it up).

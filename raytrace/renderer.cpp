@@ -222,7 +222,7 @@ struct TileRenderer {
   // facing the viewer and, for trees, the part hit and the tree's tint. The normal is
   // normalised in float: Embree's Ng and Frame::normal are float.
   void gatherHits(const RTCRayHit16& rh, uint32_t hitLanes, HitPacket& hits,
-                  glm::dvec3 positions[kPacketSize], glm::vec3 normals[kPacketSize]) const {
+                  glm::dvec3 positions[kPacketSize]) const {
     // The tree records first, in a loop of their own, so their cache misses overlap.
     TreeLook looks[kPacketSize];
     for (int k = 0; k < kPacketSize; ++k) {
@@ -248,7 +248,6 @@ struct TileRenderer {
       }
       n *= 1.0f / std::sqrt(glm::dot(n, n));
       if (glm::dot(n, d) > 0) n = -n;  // face the viewer
-      normals[k] = n;
       hits.x[k] = positions[k].x, hits.y[k] = positions[k].y;
       hits.nx[k] = n.x, hits.ny[k] = n.y, hits.nz[k] = n.z;
     }
@@ -298,8 +297,7 @@ struct TileRenderer {
     }
     HitPacket hits;
     glm::dvec3 positions[kPacketSize];
-    glm::vec3 normals[kPacketSize];
-    gatherHits(rh, hitLanes, hits, positions, normals);
+    gatherHits(rh, hitLanes, hits, positions);
     if (options.shadows && hitLanes) {
       traceShadows(rh, positions, hits);
     } else {
@@ -311,7 +309,9 @@ struct TileRenderer {
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
       const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
-      const glm::vec3 n = hitLanes >> k & 1u ? normals[k] : glm::vec3(0.0f);
+      // The float normal, exactly (HitPacket holds it widened to double).
+      const glm::vec3 n = hitLanes >> k & 1u ? glm::vec3(hits.nx[k], hits.ny[k], hits.nz[k])
+                                             : glm::vec3(0.0f);
       float* normal = &frame.normal[3 * index];
       normal[0] = n.x, normal[1] = n.y, normal[2] = n.z;
       float* colour = &frame.rgb[3 * index];

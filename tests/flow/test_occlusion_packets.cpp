@@ -129,11 +129,14 @@ TEST(FanSideTest, DecidesLikeThePlainSideTestForEveryOriginAndSegment) {
 }
 
 // The same field on cells of `cellM`: 2 m is a power of two (surfaceHeight multiplies by the
-// exact inverse), 0.3 m is not (it divides, and float vertex lines are unevenly spaced).
-Heightfield roughFieldOnCells(double cellM) {
+// exact inverse), 0.3 m is not (it divides, and float vertex lines are unevenly spaced);
+// heights times `heightScale` (a small scale makes a gentle field, whose slope bound lets the
+// fan prove a segment's start side far from the origin).
+Heightfield roughFieldOnCells(double cellM, float heightScale = 1.0f) {
   const Heightfield f = roughField();
-  return Heightfield(f.cols(), f.rows(), cellM,
-                     std::vector<float>(f.heights().begin(), f.heights().end()));
+  std::vector<float> heights(f.heights().begin(), f.heights().end());
+  for (float& h : heights) h *= heightScale;
+  return Heightfield(f.cols(), f.rows(), cellM, std::move(heights));
 }
 
 bool sameBits(double a, double b) {
@@ -173,8 +176,8 @@ TEST(SurfaceHeightsTest, BatchGivesTheSingleLookUpsBitsEverywhere) {
 }
 
 TEST(FanSideTest, LanesDecideLikeOneSegmentAtATime) {
-  for (double cellM : {2.0, 0.3}) {
-    const Heightfield field = roughFieldOnCells(cellM);
+  for (const auto& [cellM, heightScale] : {std::pair(2.0, 1.0f), {0.3, 1.0f}, {2.0, 0.01f}}) {
+    const Heightfield field = roughFieldOnCells(cellM, heightScale);
     const HeightfieldTracer tracer(field);
     const double s = cellM / 2.0;  // the scale of roughField's coordinates
     std::mt19937 rng(17);
@@ -201,7 +204,8 @@ TEST(FanSideTest, LanesDecideLikeOneSegmentAtATime) {
           if (k % 7 == 0) to.x = o.x;
           const glm::vec3 d(to - glm::dvec3(o));
           dx[k] = d.x, dy[k] = d.y, dz[k] = d.z;
-          tNear[k] = k % 5 == 0 ? 0.0f : k % 5 == 1 ? 0.3f : 1e-6f;
+          // Starts at the origin, along the way, the occlusion test's tNear, and past every tFar.
+          tNear[k] = k % 5 == 0 ? 0.0f : k % 5 == 1 ? 0.3f : k % 5 == 4 ? 1.5f : 1e-6f;
         }
         const uint32_t mask = uint32_t(rng()) & 0xFFFFu;
         for (double tFar :
