@@ -3,6 +3,8 @@
 # One layer library (docs/design.md §1, §9): target warpcheck_<name> with the namespaced alias
 # warpcheck::<name>, exported for find_package(warpcheck), its public headers installed under
 # include/warpcheck/<dir>/ and included as <warpcheck/<dir>/x.h> both in the tree and installed.
+# A header in a room of the layer (HEADERS io/strict_json.h) keeps its room when installed:
+# <warpcheck/raytrace/io/strict_json.h>.
 function(warpcheck_library name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "HEADER_DIR" "HEADERS;SOURCES;PUBLIC;PRIVATE")
   set(target warpcheck_${name})
@@ -14,5 +16,8 @@ function(warpcheck_library name)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${target} PUBLIC ${arg_PUBLIC} PRIVATE ${arg_PRIVATE} warpcheck_warnings)
   install(TARGETS ${target} EXPORT warpcheckTargets)
-  install(FILES ${arg_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/warpcheck/${arg_HEADER_DIR})
+  foreach(header IN LISTS arg_HEADERS)
+    cmake_path(GET header PARENT_PATH room)
+    install(FILES ${header} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/warpcheck/${arg_HEADER_DIR}/${room})
+  endforeach()
 endfunction()

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <numbers>
 
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 namespace warpcheck {
 

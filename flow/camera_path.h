@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/motion.h>
 
 namespace warpcheck {

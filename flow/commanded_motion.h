@@ -4,7 +4,7 @@
 /// the incremental models and p0 may use it; it is read off the camera path's next three poses
 /// (not off the images, so it is no ground truth of the flow).
 ///
-/// This is the rule of the `run`/`paper` sequences (validate/sequence.cpp); `dataset` uses it
+/// This is the rule of the `run`/`paper` sequences (validate/experiment/sequence.cpp); `dataset` uses it
 /// too, so a dataset's di-incremental, lf-incremental and p0 match what `run` evaluates.
 #include <warpcheck/flow/motion.h>
 

@@ -10,19 +10,19 @@
 #include <optional>
 #include <utility>
 
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/staged_directory.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/commanded_motion.h>
 #include <warpcheck/flow/depth_image_warp.h>
-#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/io/exr_io.h>
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/flow/ground_truth.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/linearized_flow.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 namespace warpcheck {
 

@@ -5,7 +5,7 @@
 /// frames and compare with the truth. Layout (docs/dataset-notes.md):
 ///
 ///   DIR/dataset.json                 index, written LAST: its presence means complete
-///   DIR/frames/NNNNNN.exr            frame EXR (raytrace/exr_io.h), NNNNNN = frame index
+///   DIR/frames/NNNNNN.exr            frame EXR (raytrace/io/exr_io.h), NNNNNN = frame index
 ///   DIR/flow/BBBBBB-KKKKKK.exr       flow EXR (flow_io.h): gt `flow.u/.v` + `mask`, and
 ///                                    `flow.<model>.u/.v` per requested model
 ///   DIR/flow/BBBBBB-KKKKKK.flo       gt flow, Middlebury (with flo)
@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/motion.h>
 
 namespace warpcheck {
@@ -87,7 +87,7 @@ void prepareDatasetDirectory(const std::string& outDir);
 /// Renders every frame of `path` in `scene` and writes the dataset into `outDir` (layout
 /// above). Validates the options and prepares the directory first. Every file is written into
 /// a staging directory beside `outDir` that replaces it as a whole at the end
-/// (raytrace/staged_directory.h): `outDir` holds the previous complete dataset until then, and
+/// (raytrace/io/staged_directory.h): `outDir` holds the previous complete dataset until then, and
 /// no file of it survives; an existing `outDir` holding other entries than dataset.json,
 /// frames/ and flow/ is an InputError. `sceneFile` and `pathFile` are
 /// recorded in dataset.json as given. Deterministic: the same inputs give the same bytes for

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/vector_rows.h>
 
 namespace warpcheck {

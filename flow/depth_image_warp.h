@@ -16,7 +16,7 @@
 #include <span>
 #include <vector>
 
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/flow_field.h>
 #include <warpcheck/flow/motion.h>
 

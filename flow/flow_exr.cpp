@@ -1,4 +1,4 @@
-// The warpcheck flow EXR (docs/design.md §5) on top of the shared EXR code (raytrace/exr_io.h), so
+// The warpcheck flow EXR (docs/design.md §5) on top of the shared EXR code (raytrace/io/exr_io.h), so
 // flow and frame EXRs share one reader and writer: the same size caps, corrupt-file handling and
 // atomic writes. What is flow-specific lives here: the channel and attribute names, model
 // channels and the mask classes.
@@ -10,11 +10,11 @@
 #include <set>
 #include <stdexcept>
 
-#include <warpcheck/raytrace/exr_io.h>
+#include <warpcheck/raytrace/io/exr_io.h>
 #include <warpcheck/flow/flow_formats.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace warpcheck::flowio {
 

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/flow_formats.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace warpcheck {
 

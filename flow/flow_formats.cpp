@@ -9,10 +9,10 @@
 #include <memory>
 #include <stdexcept>
 
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/input_file.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/input_file.h>
 
 namespace warpcheck::flowio {
 

@@ -4,9 +4,9 @@
 
 #include <fmt/format.h>
 
-#include <warpcheck/raytrace/file_extension.h>
+#include <warpcheck/raytrace/io/file_extension.h>
 #include <warpcheck/flow/flow_formats.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace warpcheck {
 

@@ -6,10 +6,10 @@
 /// pixels at the source pixel, u then v, row 0 at the top). "Unknown" flow is NaN in both u and v.
 ///
 /// Reliability (docs/design.md §8): every header is checked before anything is allocated — width and
-/// height in [1, kMaxImageSide], width·height ≤ kMaxImagePixels (raytrace/camera.h), and the
+/// height in [1, kMaxImageSide], width·height ≤ kMaxImagePixels (raytrace/render/camera.h), and the
 /// body size must equal the file size exactly. Every rejection is an InputError naming the file,
 /// the header field and the bad value. Every writer goes through AtomicOutput (temporary name +
-/// rename, raytrace/atomic_file.h), so no truncated file is left under a final name.
+/// rename, raytrace/io/atomic_file.h), so no truncated file is left under a final name.
 ///
 /// The byte-level parsers take a memory buffer so the fuzz targets (tests/fuzz) need no files.
 #include <array>
@@ -32,7 +32,7 @@ inline constexpr const char* kFlowChannelU = "flow.u";
 inline constexpr const char* kFlowChannelV = "flow.v";
 inline constexpr const char* kMaskChannel = "mask";
 
-/// Header attribute names of the flow EXR (same style as the frame EXR, raytrace/exr_io.h).
+/// Header attribute names of the flow EXR (same style as the frame EXR, raytrace/io/exr_io.h).
 /// p and p0 are the six motion parameters in docs/design.md §3 order (Tx, Ty, Tz, Ωx, Ωy, Ωz);
 /// OpenEXR has no double-vector attribute, so each is stored as two V3d (three doubles)
 /// attributes: `<name>.T` = (Tx, Ty, Tz) and `<name>.Omega` = (Ωx, Ωy, Ωz).

@@ -5,12 +5,12 @@
 #include <cmath>
 #include <cstdint>
 
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/flow_formats.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/library_stderr.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/library_stderr.h>
 
 namespace warpcheck {
 

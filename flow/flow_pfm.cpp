@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/flow_formats.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 #include <algorithm>
 #include <charconv>

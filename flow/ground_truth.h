@@ -9,8 +9,8 @@
 #include <glm/glm.hpp>
 #include <span>
 
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/exact_fallback.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/scene/exact_fallback.h>
 #include <warpcheck/flow/flow_field.h>
 #include <warpcheck/flow/vector_isa.h>
 

@@ -1,6 +1,6 @@
 #pragma once
 /// Internal (not installed): one row of the linearized flow's evaluation, shared by
-/// linearized_flow.cpp and the metrics that evaluate it on the fly (validate/metrics.cpp), so
+/// linearized_flow.cpp and the metrics that evaluate it on the fly (validate/metrics/metrics.cpp), so
 /// both compute the same floats. Inline for the per-ISA row loops of vector_rows.h.
 #include <cstddef>
 

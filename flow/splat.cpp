@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <bit>
 
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace warpcheck {
 

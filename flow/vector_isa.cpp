@@ -2,7 +2,7 @@
 
 #include <atomic>
 
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/vector_rows.h>  // WARPCHECK_VECTOR_ISA_DISPATCH
 
 namespace warpcheck {

@@ -1,14 +1,21 @@
-# warpcheck::raytrace — scene files, terrain and forests, Embree scene, camera, renderer,
-# frame buffers, EXR and image I/O.
+# warpcheck::raytrace, in three rooms:
+#   io/      file machinery every layer uses: strict JSON, input files and errors, atomic files
+#            and staged directories, EXR and image I/O, library stderr capture, huge pages;
+#   scene/   the scene description and the geometry it builds: terrain (heightfield and its
+#            exact tracer), forests, the Embree scene and its RAII handles;
+#   render/  camera, packet renderer, shading, frame buffers.
 warpcheck_library(raytrace HEADER_DIR raytrace
   HEADERS
-    atomic_file.h camera.h embree_handles.h exact_fallback.h exr_io.h file_extension.h forest.h
-    frame.h heightfield.h heightfield_tracer.h huge_page_allocator.h image_io.h input_error.h input_file.h
-    library_stderr.h renderer.h scene.h scene_desc.h shading.h staged_directory.h strict_json.h
+    io/atomic_file.h io/exr_io.h io/file_extension.h io/huge_page_allocator.h io/image_io.h
+    io/input_error.h io/input_file.h io/library_stderr.h io/staged_directory.h io/strict_json.h
+    scene/embree_handles.h scene/exact_fallback.h scene/forest.h scene/heightfield.h
+    scene/heightfield_tracer.h scene/scene.h scene/scene_desc.h
+    render/camera.h render/frame.h render/renderer.h render/shading.h
   SOURCES
-    atomic_file.cpp camera.cpp embree_handles.cpp exr_io.cpp file_extension.cpp forest.cpp
-    frame.cpp heightfield.cpp heightfield_tracer.cpp image_io.cpp input_error.cpp input_file.cpp
-    library_stderr.cpp renderer.cpp scene.cpp scene_desc.cpp shading.cpp staged_directory.cpp
-    strict_json.cpp
+    io/atomic_file.cpp io/exr_io.cpp io/file_extension.cpp io/image_io.cpp io/input_error.cpp
+    io/input_file.cpp io/library_stderr.cpp io/staged_directory.cpp io/strict_json.cpp
+    scene/embree_handles.cpp scene/forest.cpp scene/heightfield.cpp scene/heightfield_tracer.cpp
+    scene/scene.cpp scene/scene_desc.cpp
+    render/camera.cpp render/frame.cpp render/renderer.cpp render/shading.cpp
   PUBLIC embree glm::glm nlohmann_json::nlohmann_json fmt::fmt TBB::tbb warpcheck_flags
   PRIVATE OpenEXR::OpenEXR Imath::Imath OpenImageIO::OpenImageIO)

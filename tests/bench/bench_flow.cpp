@@ -32,11 +32,11 @@
 #include <warpcheck/flow/ground_truth.h>
 #include <warpcheck/flow/linearized_flow.h>
 #include <warpcheck/flow/motion.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
 #include <warpcheck/flow/splat.h>
 #include <warpcheck/flow/vector_rows.h>
-#include <warpcheck/validate/metrics.h>
+#include <warpcheck/validate/metrics/metrics.h>
 
 namespace warpcheck {
 namespace {
@@ -244,7 +244,7 @@ void BM_CompareFlows(benchmark::State& state) {
 }
 
 /// The metrics pass per comparison: the five comparisons of one warped frame of the paper run
-/// (validate/sequence.cpp warpFrame: GT vs DI, DI vs LF on GT's mask, GT vs LF, GT vs each
+/// (validate/experiment/sequence.cpp warpFrame: GT vs DI, DI vs LF on GT's mask, GT vs LF, GT vs each
 /// incremental form) in one compareFlowsBatch call; ns_per_px_per_comparison is the goal's unit
 /// (docs/design.md §7).
 void compareFlowsBatchOnFrame(benchmark::State& state) {

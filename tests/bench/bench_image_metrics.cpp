@@ -9,13 +9,13 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 #include <warpcheck/flow/motion.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/image_io.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/validate/covisibility.h>
-#include <warpcheck/validate/image_metrics.h>
-#include <warpcheck/validate/image_warp.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/io/image_io.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/validate/warps/covisibility.h>
+#include <warpcheck/validate/warps/image_metrics.h>
+#include <warpcheck/validate/warps/image_warp.h>
 
 #include <algorithm>
 #include <cstring>

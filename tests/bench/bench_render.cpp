@@ -32,13 +32,13 @@
 #include <string>
 #include <vector>
 
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/heightfield_tracer.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/raytrace/scene_desc.h>
-#include <warpcheck/raytrace/shading.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/scene/heightfield_tracer.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/raytrace/scene/scene_desc.h>
+#include <warpcheck/raytrace/render/shading.h>
 
 namespace warpcheck {
 namespace {

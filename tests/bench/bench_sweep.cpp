@@ -4,7 +4,7 @@
 // beside one real job of that sweep (320x240, 48 frames).
 #include <benchmark/benchmark.h>
 #include <fmt/format.h>
-#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
 #include <warpcheck/validate/report/csv_text.h>
 #include <warpcheck/validate/sweep/sweep_file.h>
 #include <warpcheck/validate/sweep/sweep_merge.h>

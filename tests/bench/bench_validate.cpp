@@ -21,12 +21,12 @@
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/validate/metrics.h>
-#include <warpcheck/validate/validation.h>
-#include <warpcheck/validate/warp.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/validate/metrics/metrics.h>
+#include <warpcheck/validate/warps/validation.h>
+#include <warpcheck/validate/warps/warp.h>
 
 namespace warpcheck {
 namespace {

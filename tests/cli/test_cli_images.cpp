@@ -1,5 +1,5 @@
-// `warpcheck validate --images` (validate/image_warp.h, validate/image_metrics.h,
-// validate/covisibility.h, docs/validate-your-warp.md "Warped images") end to end through the
+// `warpcheck validate --images` (validate/warps/image_warp.h, validate/warps/image_metrics.h,
+// validate/warps/covisibility.h, docs/validate-your-warp.md "Warped images") end to end through the
 // executable on the tiny dataset: the ray-traced target itself, a one-pixel shift and an 8-bit
 // sRGB PNG against PSNRs computed here from the files, the covisible / disoccluded split on a
 // pure rotation (known answer) and on a flight over terrain, broken candidates, gates and
@@ -11,11 +11,11 @@
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/flow/motion.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/image_io.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/validate/covisibility.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/io/image_io.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/validate/warps/covisibility.h>
 #include <warpcheck/validate/report/validation_writer.h>
 
 #include <algorithm>

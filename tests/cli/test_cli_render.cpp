@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/image_io.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/io/image_io.h>
 
 #include <algorithm>
 #include <cmath>

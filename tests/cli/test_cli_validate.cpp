@@ -1,4 +1,4 @@
-// `warpcheck validate` (validate/validation.h, validate/warp.h, docs/design.md §5 "Validation",
+// `warpcheck validate` (validate/warps/validation.h, validate/warps/warp.h, docs/design.md §5 "Validation",
 // docs/validate-your-warp.md), end to end through the executable on a tiny dataset: closed forms
 // first (the ground truth plus a constant offset in every flow format; warpcheck's own models
 // equal the channels the dataset stores, bit for bit), then gates, broken candidates and the
@@ -10,13 +10,13 @@
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/scene/scene.h>
 #include <warpcheck/validate/report/validation_writer.h>
-#include <warpcheck/validate/validation.h>
-#include <warpcheck/validate/warp.h>
+#include <warpcheck/validate/warps/validation.h>
+#include <warpcheck/validate/warps/warp.h>
 
 #include <algorithm>
 #include <bit>

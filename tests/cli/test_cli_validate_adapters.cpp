@@ -1,5 +1,5 @@
-// `warpcheck validate --command` and `--plugin` (validate/subprocess_warp.h, validate/plugin_warp.h,
-// <warpcheck/validate/warp_plugin.h>, docs/validate-your-warp.md): one warp written three ways
+// `warpcheck validate --command` and `--plugin` (validate/warps/subprocess_warp.h, validate/warps/plugin_warp.h,
+// <warpcheck/validate/warps/warp_plugin.h>, docs/validate-your-warp.md): one warp written three ways
 // (a C plugin, a Python program, files) gives byte-identical pairs.csv; then every way a program
 // or a plugin can fail, each with its documented status or exit code and message.
 #include <fmt/format.h>
@@ -10,11 +10,11 @@
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/validate/subprocess_warp.h>
-#include <warpcheck/validate/warp.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/validate/warps/subprocess_warp.h>
+#include <warpcheck/validate/warps/warp.h>
 
 #include <chrono>
 #include <cmath>

@@ -9,9 +9,9 @@
 #include <numbers>
 
 #include <warpcheck/flow/camera_path.h>
-#include <warpcheck/raytrace/heightfield.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/scene_desc.h>
+#include <warpcheck/raytrace/scene/heightfield.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/scene/scene_desc.h>
 
 namespace warpcheck {
 namespace {

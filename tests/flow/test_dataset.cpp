@@ -13,11 +13,11 @@
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/flow/ground_truth.h>
 #include <warpcheck/flow/linearized_flow.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 #include <algorithm>
 #include <bit>

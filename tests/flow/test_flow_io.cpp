@@ -21,10 +21,10 @@
 #include <vector>
 
 #include "test_files.h"
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/flow_io.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 // ---- largest single allocation, to prove headers are checked before allocating ---------------
 

@@ -11,7 +11,7 @@
 #include <random>
 
 #include <warpcheck/flow/depth_image_warp.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/linearized_flow.h>
 #include <warpcheck/flow/motion.h>
 

@@ -19,9 +19,9 @@
 
 #include <warpcheck/flow/depth_image_warp.h>
 #include <warpcheck/flow/ground_truth.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 namespace warpcheck {
 namespace {

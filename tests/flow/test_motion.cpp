@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/motion.h>
 
 namespace warpcheck {

@@ -17,10 +17,10 @@
 
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/ground_truth.h>
-#include <warpcheck/raytrace/heightfield.h>
-#include <warpcheck/raytrace/heightfield_tracer.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/scene/heightfield.h>
+#include <warpcheck/raytrace/scene/heightfield_tracer.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 namespace warpcheck {
 namespace {

@@ -8,7 +8,7 @@
 #include <limits>
 #include <vector>
 
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/splat.h>
 
 namespace warpcheck {

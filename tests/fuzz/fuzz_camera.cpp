@@ -10,9 +10,9 @@
 #include <cstdlib>
 #include <string_view>
 
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 namespace {
 

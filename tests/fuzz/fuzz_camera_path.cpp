@@ -10,7 +10,7 @@
 #include <cstdlib>
 
 #include <warpcheck/flow/camera_path.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace {
 

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/flow/flow_field.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace warpcheck::fuzz {
 

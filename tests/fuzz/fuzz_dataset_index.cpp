@@ -11,8 +11,8 @@
 #include <string_view>
 
 #include <warpcheck/flow/dataset.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 namespace {
 

@@ -10,8 +10,8 @@
 #include <cstdlib>
 #include <string>
 
-#include <warpcheck/validate/experiment.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/validate/experiment/experiment.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace {
 

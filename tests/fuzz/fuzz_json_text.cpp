@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 namespace {
 

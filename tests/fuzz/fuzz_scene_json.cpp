@@ -3,8 +3,8 @@
 // parse into a scene or be rejected with an InputError. Anything else is a finding.
 #include <nlohmann/json.hpp>
 
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/scene_desc.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/scene/scene_desc.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const nlohmann::json json = nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);

@@ -1,4 +1,4 @@
-# Warp plugins (<warpcheck/validate/warp_plugin.h>): the example plugin in C, built here for
+# Warp plugins (<warpcheck/validate/warps/warp_plugin.h>): the example plugin in C, built here for
 # tests/cli/test_cli_validate_adapters.cpp and, in the ctest fixture below, against the
 # *installed* package with find_package(warpcheck) (tests/plugin/project), then validated with
 # `warpcheck validate --plugin`; and broken plugins (C++) for the error paths.

@@ -2,7 +2,7 @@
 // in C++ against the same C header (it must be usable from C++):
 //   WARPCHECK_BAD_ABI       reports ABI version 999;
 //   WARPCHECK_MISSING_WARP  exports everything but warpcheck_plugin_warp.
-#include <warpcheck/validate/warp_plugin.h>
+#include <warpcheck/validate/warps/warp_plugin.h>
 
 #include <cstdlib>
 

@@ -1,4 +1,4 @@
-/* An example warp plugin (<warpcheck/validate/warp_plugin.h>, docs/validate-your-warp.md "A plugin"):
+/* An example warp plugin (<warpcheck/validate/warps/warp_plugin.h>, docs/validate-your-warp.md "A plugin"):
  * the exact depth-image warp of a static scene computed from the pair's inputs alone. Each base
  * pixel (i, j) with depth Z is lifted to the camera point ((u - cx) / fx Z, (v - cy) / fy Z, Z)
  * at its centre u = i + 0.5, v = j + 0.5, moved to the world by world_from_base, into the target
@@ -12,7 +12,7 @@
  *
  * --plugin-config "fail-pair=N" makes the pair with index N fail (to show a per-pair error).
  * Plain C99; built against the installed package by tests/plugin/project. */
-#include <warpcheck/validate/warp_plugin.h>
+#include <warpcheck/validate/warps/warp_plugin.h>
 
 #include <math.h>
 #include <stdio.h>

@@ -2,8 +2,8 @@
 #include <gtest/gtest.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 #include <warpcheck/validate/sweep/sweep_file.h>
 #include <warpcheck/validate/sweep/sweep_runner.h>
 #include <warpcheck/validate/sweep/sweep_shard.h>

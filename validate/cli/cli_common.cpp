@@ -1,9 +1,9 @@
 #include "cli_common.h"
 
 #include <fmt/format.h>
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/file_extension.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/file_extension.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 #include <cstdio>
 #include <filesystem>

@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/camera_path.h>
 #include <warpcheck/flow/dataset.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 #include <CLI/CLI.hpp>
 #include <memory>

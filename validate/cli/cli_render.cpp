@@ -1,10 +1,10 @@
 #include "cli_render.h"
 
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/image_io.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/io/image_io.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>

@@ -1,6 +1,6 @@
 #include "cli_report.h"
 
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/sweep_report.h>
 #include <warpcheck/validate/sweep/sweep_merge.h>

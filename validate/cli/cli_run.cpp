@@ -1,10 +1,10 @@
 #include "cli_run.h"
 
 #include <fmt/format.h>
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/staged_directory.h>
-#include <warpcheck/validate/experiment_runner.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
+#include <warpcheck/validate/experiment/experiment_runner.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/results_writer.h>
 #include <warpcheck/validate/report/table3_columns.h>

@@ -1,7 +1,7 @@
 #include "cli_sweep.h"
 
 #include <fmt/format.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/validate/report/sweep_report.h>
 #include <warpcheck/validate/sweep/sweep_file.h>
 #include <warpcheck/validate/sweep/sweep_merge.h>

@@ -2,16 +2,16 @@
 
 #include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
-#include <warpcheck/raytrace/staged_directory.h>
-#include <warpcheck/validate/plugin_warp.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
+#include <warpcheck/validate/warps/plugin_warp.h>
 #include <warpcheck/validate/report/validation_writer.h>
-#include <warpcheck/validate/image_warp.h>
-#include <warpcheck/validate/subprocess_warp.h>
-#include <warpcheck/validate/validation.h>
-#include <warpcheck/validate/warp.h>
+#include <warpcheck/validate/warps/image_warp.h>
+#include <warpcheck/validate/warps/subprocess_warp.h>
+#include <warpcheck/validate/warps/validation.h>
+#include <warpcheck/validate/warps/warp.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -250,7 +250,7 @@ void addValidateCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1024));
   cmd->add_option("--plugin", args->plugin,
                   "Load a warp from a shared library with the C ABI of "
-                  "<warpcheck/validate/warp_plugin.h> (docs/validate-your-warp.md)");
+                  "<warpcheck/validate/warps/warp_plugin.h> (docs/validate-your-warp.md)");
   cmd->add_option("--plugin-config", args->pluginConfig,
                   "With --plugin: text passed to warpcheck_plugin_create");
   cmd->add_option("--out", args->out,

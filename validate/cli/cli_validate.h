@@ -1,7 +1,7 @@
 #pragma once
 /// `warpcheck validate DATASET (--candidate CDIR [--exr-model NAME] | --model NAME) [--out OUT]
 /// [--fail-above STAT=VALUE]… [--fail-below STAT=VALUE]… [--require-all] [--no-report]`: judges a
-/// warp on every pair of a dataset (validate/validation.h, docs/validate-your-warp.md).
+/// warp on every pair of a dataset (validate/warps/validation.h, docs/validate-your-warp.md).
 namespace CLI {
 class App;
 }

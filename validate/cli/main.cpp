@@ -4,7 +4,7 @@
 // validate/cli/cli_<name>.{h,cpp} (see cli_common.h); adding one is one line below.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 #include <CLI/CLI.hpp>
 #include <malloc.h>

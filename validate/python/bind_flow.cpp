@@ -10,8 +10,8 @@
 #include <warpcheck/flow/linearized_flow.h>
 #include <warpcheck/flow/motion.h>
 #include <warpcheck/flow/splat.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 #include <memory>
 

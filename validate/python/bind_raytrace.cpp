@@ -2,12 +2,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <pybind11/stl.h>
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 #include <cmath>
 #include <optional>

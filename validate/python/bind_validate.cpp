@@ -5,16 +5,16 @@
 #include <pybind11/stl.h>
 #include <warpcheck/flow/ground_truth.h>
 #include <warpcheck/flow/motion.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/staged_directory.h>
-#include <warpcheck/validate/experiment.h>
-#include <warpcheck/validate/experiment_runner.h>
-#include <warpcheck/validate/metrics.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
+#include <warpcheck/validate/experiment/experiment.h>
+#include <warpcheck/validate/experiment/experiment_runner.h>
+#include <warpcheck/validate/metrics/metrics.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/results_writer.h>
 #include <warpcheck/validate/report/validation_writer.h>
-#include <warpcheck/validate/validation.h>
-#include <warpcheck/validate/warp.h>
+#include <warpcheck/validate/warps/validation.h>
+#include <warpcheck/validate/warps/warp.h>
 
 #include <chrono>
 #include <cmath>
@@ -59,7 +59,7 @@ py::dict compare(const py::handle& gtFlow, const py::handle& mask, const py::han
   return metricsDict(metrics);
 }
 
-/// The user's Python warp behind the `Warp` interface (validate/warp.h). warp() is called from
+/// The user's Python warp behind the `Warp` interface (validate/warps/warp.h). warp() is called from
 /// TBB workers: it takes the GIL, so Python calls run one at a time, in no fixed order; each
 /// pair's result depends only on what fn returns for it.
 class PythonWarp : public Warp {

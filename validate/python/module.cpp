@@ -1,7 +1,7 @@
 // The `_warpcheck` extension module behind `import warpcheck` (docs/python.md).
 #include <pybind11/pybind11.h>
 #include <tbb/global_control.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 #include <memory>
 

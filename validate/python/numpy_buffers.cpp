@@ -2,8 +2,8 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 
 #include <cmath>
 #include <cstring>

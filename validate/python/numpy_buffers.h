@@ -13,7 +13,7 @@
 
 #include <warpcheck/flow/flow_field.h>
 #include <warpcheck/flow/motion.h>
-#include <warpcheck/raytrace/camera.h>
+#include <warpcheck/raytrace/render/camera.h>
 
 namespace warpcheck::python {
 

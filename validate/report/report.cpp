@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/staged_directory.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report.h>
 #include <warpcheck/validate/report/report_pages.h>

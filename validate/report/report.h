@@ -14,7 +14,7 @@
 ///   data/*          copies of results.json, frames.csv and table3.csv
 ///
 /// The whole of DIR/report/ is written into a staging directory beside it and moved into place
-/// last (raytrace/staged_directory.h, docs/design.md §8): a failed or killed report leaves the
+/// last (raytrace/io/staged_directory.h, docs/design.md §8): a failed or killed report leaves the
 /// previous report, complete, or none. docs/report-notes.md describes every element.
 #include <string>
 #include <vector>

@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/flow_field.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/image_io.h>
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/io/image_io.h>
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/validate/report/report_images.h>
 
 #include <algorithm>

@@ -1,6 +1,6 @@
 #include <fmt/format.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 #include <warpcheck/validate/report/report_results.h>
 
 #include <cmath>

@@ -1,8 +1,8 @@
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/frame.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/render/frame.h>
 #include <warpcheck/validate/report/csv_text.h>
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/results_writer.h>

@@ -4,9 +4,9 @@
 /// (one row per sequence and frame: sequence, frame, base_frame, refreshed, then
 /// `<comparison>_<set>_<stat>` for every comparison, set and statistic, then predictions, image
 /// metrics and timings) and, for the paper run, `table3.csv`. All written atomically.
-#include <warpcheck/validate/experiment.h>
-#include <warpcheck/validate/run_metadata.h>
-#include <warpcheck/validate/sequence.h>
+#include <warpcheck/validate/experiment/experiment.h>
+#include <warpcheck/validate/experiment/run_metadata.h>
+#include <warpcheck/validate/experiment/sequence.h>
 
 #include <string>
 #include <vector>

@@ -10,11 +10,11 @@
 #include <map>
 #include <set>
 
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/input_file.h>
-#include <warpcheck/raytrace/staged_directory.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/input_file.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report_svg.h>
 

@@ -11,7 +11,7 @@
 ///   3. every job of sweep.csv, and the failed jobs with their error.
 ///
 /// Self-contained XHTML-parsable markup (inline SVG and CSS, no script); DIR/report/ is staged
-/// and moved into place last (raytrace/staged_directory.h).
+/// and moved into place last (raytrace/io/staged_directory.h).
 #include <string>
 #include <vector>
 

@@ -4,7 +4,7 @@
 /// reports. A row comes either from the engine's results or from results.json read back, so
 /// every rendering shows the same numbers under the same names.
 #include <warpcheck/validate/report/report_results.h>
-#include <warpcheck/validate/sequence.h>
+#include <warpcheck/validate/experiment/sequence.h>
 
 #include <optional>
 #include <ostream>

@@ -1,6 +1,6 @@
 #include <fmt/format.h>
 #include <warpcheck/flow/motion.h>
-#include <warpcheck/raytrace/atomic_file.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
 #include <warpcheck/validate/report/number_text.h>
 #include <warpcheck/validate/report/report_pages.h>
 #include <warpcheck/validate/report/validation_report.h>

@@ -4,7 +4,7 @@
 /// error against the frame offset k − b and against each DOF's magnitude, the worst pair's
 /// error heatmap and colour-coded flow beside the truth, the per-sequence summaries and a table
 /// of the pairs that are missing or failed.
-#include <warpcheck/validate/validation.h>
+#include <warpcheck/validate/warps/validation.h>
 
 #include <string>
 #include <vector>

@@ -1,10 +1,10 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <warpcheck/flow/dataset.h>
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/frame.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/staged_directory.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/render/frame.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
 #include <warpcheck/validate/report/validation_report.h>
 #include <warpcheck/validate/report/validation_writer.h>
 

@@ -3,7 +3,7 @@
 /// `OUT/pairs.csv` (one row per pair) and `OUT/results.json` (the same per pair, a summary, the
 /// candidate and the gates). OUT appears complete or not at all: the files are written into a
 /// hidden staging directory beside OUT, which then replaces OUT by rename.
-#include <warpcheck/validate/validation.h>
+#include <warpcheck/validate/warps/validation.h>
 
 #include <string>
 #include <vector>
@@ -39,7 +39,7 @@ void checkValidationOut(const std::string& outDir);
 enum class ValidationReport : bool { kNo, kYes };
 
 /// The entries a validation writes into OUT (pairs.csv, results.json, report): an existing OUT
-/// holding anything else is refused (raytrace/staged_directory.h).
+/// holding anything else is refused (raytrace/io/staged_directory.h).
 std::vector<std::string> validationEntries();
 
 /// Writes pairs.csv, results.json and (with kYes) report/ into the existing directory `dir`
@@ -49,7 +49,7 @@ void writeValidationFiles(const std::string& dir, const ValidationResult& result
                           ValidationReport report);
 
 /// Writes the validation into `outDir` (created with its parents), replacing an earlier OUT as
-/// a whole through a staging directory (raytrace/staged_directory.h). On failure nothing
+/// a whole through a staging directory (raytrace/io/staged_directory.h). On failure nothing
 /// partial is left under OUT.
 void writeValidation(const std::string& outDir, const ValidationResult& result,
                      const std::vector<Gate>& gates, const GateVerdict& verdict,

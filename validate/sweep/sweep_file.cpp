@@ -8,12 +8,12 @@
 #include <map>
 
 #include <warpcheck/flow/camera_path.h>
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/input_file.h>
-#include <warpcheck/raytrace/scene_desc.h>
-#include <warpcheck/raytrace/strict_json.h>
-#include <warpcheck/validate/experiment.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/input_file.h>
+#include <warpcheck/raytrace/scene/scene_desc.h>
+#include <warpcheck/raytrace/io/strict_json.h>
+#include <warpcheck/validate/experiment/experiment.h>
 
 namespace warpcheck {
 
@@ -250,7 +250,7 @@ void applyCamera(json& path, const AxisValue& resolution, const AxisValue& hfov,
   if (!resolution.value.is_null()) {
     const int w = resolution.value[0].get<int>(), h = resolution.value[1].get<int>();
     // A new size keeps the horizontal field of view and centres the principal point, like
-    // the experiment's "resolution" (validate/experiment_runner.cpp).
+    // the experiment's "resolution" (validate/experiment/experiment_runner.cpp).
     if (cam.contains("focal_px") && cam["focal_px"].is_number() && cam.contains("width") &&
         cam["width"].is_number() && cam["width"].get<double>() > 0) {
       cam["focal_px"] = cam["focal_px"].get<double>() * w / cam["width"].get<double>();

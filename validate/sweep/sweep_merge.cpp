@@ -4,10 +4,10 @@
 
 #include <filesystem>
 
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/input_file.h>
-#include <warpcheck/raytrace/strict_json.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/input_file.h>
+#include <warpcheck/raytrace/io/strict_json.h>
 #include <warpcheck/validate/report/csv_text.h>
 #include <warpcheck/validate/sweep/sweep_runner.h>
 

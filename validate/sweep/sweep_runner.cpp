@@ -8,11 +8,11 @@
 #include <mutex>
 #include <thread>
 
-#include <warpcheck/raytrace/atomic_file.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/staged_directory.h>
-#include <warpcheck/raytrace/strict_json.h>
-#include <warpcheck/validate/experiment_runner.h>
+#include <warpcheck/raytrace/io/atomic_file.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/staged_directory.h>
+#include <warpcheck/raytrace/io/strict_json.h>
+#include <warpcheck/validate/experiment/experiment_runner.h>
 #include <warpcheck/validate/report/csv_text.h>
 #include <warpcheck/validate/report/results_writer.h>
 

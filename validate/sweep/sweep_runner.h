@@ -1,7 +1,7 @@
 #pragma once
 /// Running a sweep's jobs (docs/sweeps.md): each job is one experiment run (the existing engine,
-/// validate/experiment_runner.h) written into DIR/jobs/<id>/ through a staging directory moved
-/// into place last (raytrace/staged_directory.h), with its summary written last inside it: a job
+/// validate/experiment/experiment_runner.h) written into DIR/jobs/<id>/ through a staging directory moved
+/// into place last (raytrace/io/staged_directory.h), with its summary written last inside it: a job
 /// is complete exactly when DIR/jobs/<id>/summary.json exists, and a killed run leaves no
 /// truncated file under a final name.
 ///

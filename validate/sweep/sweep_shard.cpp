@@ -5,7 +5,7 @@
 #include <charconv>
 #include <cstdlib>
 
-#include <warpcheck/raytrace/input_error.h>
+#include <warpcheck/raytrace/io/input_error.h>
 
 namespace warpcheck {
 

@@ -7,12 +7,12 @@
 #include <cstdio>
 #include <exception>
 
-#include <warpcheck/raytrace/camera.h>
-#include <warpcheck/raytrace/exr_io.h>
-#include <warpcheck/raytrace/heightfield.h>
-#include <warpcheck/raytrace/input_error.h>
-#include <warpcheck/raytrace/renderer.h>
-#include <warpcheck/raytrace/scene.h>
+#include <warpcheck/raytrace/render/camera.h>
+#include <warpcheck/raytrace/io/exr_io.h>
+#include <warpcheck/raytrace/scene/heightfield.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/render/renderer.h>
+#include <warpcheck/raytrace/scene/scene.h>
 #include <warpcheck/validate/report/table3_columns.h>
 
 int main(int argc, char** argv) {

@@ -1,0 +1,54 @@
+#pragma once
+/// Non-EXR images through OpenImageIO: the 8-bit PNG preview of a frame and generic writers
+/// (reports' heatmaps, KITTI 16-bit flow PNGs) and a reader, all with the project's rules:
+/// outputs are atomic (atomic_file.h, docs/design.md §8), inputs are size-checked, and failures are
+/// InputError (bad input or output location) or RuntimeFailure (a failed write). The file
+/// format follows the path's extension (.png, .tif, .exr, .jpg, ...).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <warpcheck/raytrace/render/frame.h>
+
+namespace warpcheck {
+
+/// Interleaved, row-major, top row first: pixel (i, j) channel c at (j * width + i) * channels + c.
+void writeImage8(const std::string& path, int width, int height, int channels,
+                 const uint8_t* pixels);
+void writeImage16(const std::string& path, int width, int height, int channels,
+                  const uint16_t* pixels);
+
+/// An image read as float samples (integer formats are normalised to [0, 1]: value / 255 or
+/// value / 65535, exactly invertible with a round to nearest).
+struct ImageFloat {
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;  ///< interleaved as above
+  /// What the file says about its samples (for readers that convert to linear light):
+  /// OpenImageIO's "oiio:ColorSpace" ("sRGB", "Linear", "GammaCorrected", …; "" when the file
+  /// says nothing) and "oiio:Gamma" (0 when absent), the channel names, the alpha channel
+  /// (-1 when none) and, for files of unsigned integer samples (normalised as above), the
+  /// largest code (255, 65535; 0 for float files), so that a reader can recover code / max
+  /// exactly (OpenImageIO's float multiply can be one ulp off it).
+  std::string colorSpace;
+  float gamma = 0;
+  std::vector<std::string> channelNames;
+  int alphaChannel = -1;
+  double integerMax = 0;
+};
+
+/// Reads the first subimage of any OpenImageIO format. Unreadable, truncated or corrupt files
+/// and sizes above kMaxImageSide / kMaxImagePixels (or more than kMaxImageChannels channels)
+/// are InputErrors naming the file.
+ImageFloat readImageFloat(const std::string& path);
+inline constexpr int kMaxImageChannels = 16;
+
+/// sRGB transfer function (IEC 61966-2-1) of a linear value, clamped to [0, 1], as 8 bits
+/// rounded to nearest; NaN maps to 0.
+uint8_t linearToSrgb8(float linear);
+
+/// 8-bit sRGB RGB preview of a frame. Frames with RGB show it (linearToSrgb8); depth-only
+/// frames show inverse depth nearest/Z in grey (1 at the nearest hit, towards 0 far away,
+/// 0 for sky), so the preview needs no scene-dependent range.
+void writePngPreview(const std::string& path, const Frame& frame);
+
+}  // namespace warpcheck

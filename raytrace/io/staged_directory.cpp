@@ -1,0 +1,141 @@
+#include <warpcheck/raytrace/io/staged_directory.h>
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <stdio.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <tuple>
+
+#include <warpcheck/raytrace/io/input_error.h>
+
+namespace warpcheck {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// FNV-1a, 64 bit: a stable short name per final directory name (not a security measure; two
+/// names colliding only means two outputs share side names).
+uint64_t fnv1a(std::string_view s) {
+  uint64_t h = 14695981039346656037ull;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+fs::path normalised(const std::string& dir) {
+  std::error_code ec;
+  fs::path p = fs::absolute(fs::path(dir), ec).lexically_normal();
+  if (!p.has_filename() && p.has_parent_path() && p != p.root_path()) p = p.parent_path();
+  return p;
+}
+
+void removeTree(const fs::path& p) {
+  std::error_code ec;
+  if (fs::symlink_status(p, ec).type() == fs::file_type::not_found) return;
+  fs::remove_all(p, ec);
+  if (ec) throw RuntimeFailure(fmt::format("cannot remove {}: {}", p.string(), ec.message()));
+}
+
+bool exists(const fs::path& p) {
+  std::error_code ec;
+  return fs::symlink_status(p, ec).type() != fs::file_type::not_found;
+}
+
+void renameOrThrow(const fs::path& from, const fs::path& to) {
+  if (std::rename(from.c_str(), to.c_str()) != 0) {
+    throw RuntimeFailure(fmt::format("cannot rename {} to {}: {}", from.string(), to.string(),
+                                     std::strerror(errno)));
+  }
+}
+
+}  // namespace
+
+std::pair<std::string, std::string> stagedSideNames(const std::string& finalDir) {
+  const fs::path p = normalised(finalDir);
+  const std::string tag = fmt::format("{:016x}", fnv1a(p.filename().string()));
+  return {(p.parent_path() / (".wc-stage-" + tag)).string(),
+          (p.parent_path() / (".wc-old-" + tag)).string()};
+}
+
+StagedDirectory::StagedDirectory(std::string finalDir, std::string where,
+                                 std::vector<std::string> ownedNames) {
+  const fs::path p = normalised(finalDir);
+  if (finalDir.empty() || !p.has_filename() || p == p.root_path()) {
+    throw InputError(finalDir, where, "expected a directory name with a parent directory");
+  }
+  final_ = p.string();
+  std::tie(staging_, old_) = stagedSideNames(final_);
+
+  std::error_code ec;
+  fs::create_directories(p.parent_path(), ec);
+  if (ec || !fs::is_directory(p.parent_path())) {
+    throw InputError(finalDir, where,
+                     fmt::format("cannot create the parent directory \"{}\" ({})",
+                                 p.parent_path().string(),
+                                 ec ? ec.message() : "a file of that name exists"));
+  }
+  // A killed run: its old directory renamed away but the new one never renamed in means the
+  // old one is the last complete run; with both present, the move had happened.
+  if (exists(old_)) {
+    if (!exists(final_)) {
+      renameOrThrow(old_, final_);
+    } else {
+      removeTree(old_);
+    }
+  }
+  removeTree(staging_);
+
+  const fs::file_status st = fs::symlink_status(p, ec);
+  if (st.type() != fs::file_type::not_found) {
+    if (!fs::is_directory(st)) {
+      throw InputError(finalDir, where, "exists and is not a directory");
+    }
+    for (const fs::directory_entry& e : fs::directory_iterator(p, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind(".wc-", 0) == 0) continue;
+      if (std::find(ownedNames.begin(), ownedNames.end(), name) == ownedNames.end()) {
+        throw InputError(finalDir, where,
+                         fmt::format("holds \"{}\", which this command does not write; refusing "
+                                     "to replace the directory (choose an empty or new one)",
+                                     name));
+      }
+    }
+    if (ec) throw InputError(finalDir, where, "cannot list the directory: " + ec.message());
+  }
+  if (!fs::create_directory(staging_, ec) || ec) {
+    throw InputError(finalDir, where,
+                     fmt::format("cannot create a directory beside it ({})",
+                                 ec ? ec.message() : "it exists"));
+  }
+}
+
+StagedDirectory::~StagedDirectory() {
+  if (committed_) return;
+  std::error_code ignored;  // best effort: never throw from a destructor
+  fs::remove_all(staging_, ignored);
+}
+
+void StagedDirectory::commit() {
+  if (committed_) return;
+  if (!exists(final_)) {
+    renameOrThrow(staging_, final_);
+  } else if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE) ==
+             0) {
+    // The previous run now sits at the staging name.
+    committed_ = true;
+    removeTree(staging_);
+    return;
+  } else {
+    renameOrThrow(final_, old_);
+    renameOrThrow(staging_, final_);
+    removeTree(old_);
+  }
+  committed_ = true;
+}
+
+}  // namespace warpcheck

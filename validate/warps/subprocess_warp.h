@@ -1,0 +1,97 @@
+#pragma once
+/// `warpcheck validate --command 'prog {base_exr} {target_json} {out}'` (docs/validate-your-warp.md
+/// "A program in any language"): a warp written in any language, run once per pair as a child
+/// process, as an adapter over `Warp` (validate/warps/warp.h).
+///
+/// The command string is split into arguments by warpcheck itself, never by a shell (a shell
+/// runs only when the user writes one, `sh -c '…'`). The rule, a subset of the POSIX shell's:
+///   - words are separated by unquoted blanks (space, tab, newline);
+///   - '…' quotes everything up to the next ' literally;
+///   - "…" quotes up to the next unescaped "; inside, a backslash escapes only " and \ ;
+///   - outside quotes, a backslash makes the next character literal;
+///   - no globbing, no variables, no command substitution, no redirection: `*`, `$`, `|`, `>`
+///     are ordinary characters.
+/// wordexp(3) with WRDE_NOCMD was not used: it still expands variables, `~` and globs, so the
+/// arguments a program gets would depend on the environment and on the files present.
+///
+/// After splitting, placeholders are replaced inside every word (quoted or not), so a path with
+/// blanks stays one argument: {base_exr} {target_json} {out} {base} {target} {pair} {dataset}
+/// (kCommandPlaceholders). `{{` and `}}` are literal braces; any other `{…}` or a lone brace is an
+/// InputError (exit 2) naming it.
+#include <warpcheck/validate/warps/warp.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace warpcheck {
+
+/// The placeholders of a command, in the order documented.
+inline constexpr const char* kCommandPlaceholders[] = {"base_exr", "target_json", "out",    "base",
+                                                       "target",   "pair",        "dataset"};
+
+/// The words of `command` by the rule above. InputError naming `--command` for an unterminated
+/// quote, a trailing backslash or an empty command.
+std::vector<std::string> splitCommandLine(const std::string& command);
+
+/// `word` with its placeholders replaced by `values` (name → text). InputError naming
+/// `--command` for a name not in kCommandPlaceholders or a lone brace.
+std::string expandPlaceholders(const std::string& word,
+                               const std::map<std::string, std::string>& values);
+
+/// The `{target_json}` document of pair `pairIndex` (contract, docs/design.md §5): exactly the
+/// keys base, target, intrinsics {width, height, fx, fy, cx, cy}, world_from_base and
+/// world_from_target (4 rows of 4), p (6) and time_s (the target frame's time), numbers printed
+/// so that they read back bit for bit.
+std::string targetJsonText(const DatasetIndex& dataset, int pairIndex);
+
+/// How one run of a program ended.
+struct ProgramRun {
+  enum class End { kExited, kSignalled, kTimedOut, kNotStarted } end = End::kNotStarted;
+  int code = 0;  ///< exit status (kExited), signal number (kSignalled), errno (kNotStarted)
+  std::vector<std::string> stderrTail;  ///< its last stderr lines (at most kStderrTailLines)
+};
+inline constexpr int kStderrTailLines = 10;
+/// Longer stderr lines are cut to this many bytes (and "…" appended): the tail's memory is
+/// bounded whatever the program prints.
+inline constexpr size_t kStderrLineBytes = 400;
+
+/// Runs `argv` (argv[0] looked up on PATH unless it holds a '/') in its own process group with
+/// stdin and stdout on /dev/null and stderr captured, for at most `timeoutS` seconds; on timeout
+/// the whole group is killed with SIGKILL. When it ends, whatever it left running in its group
+/// is killed too, and the child is always reaped.
+ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS);
+
+/// For the command line: on SIGINT, SIGTERM or SIGHUP, kill the process groups of the programs
+/// runProgram is running, then end as that signal would have (the previous disposition is
+/// restored and the signal raised again). The programs run in their own process groups so that
+/// a timeout can kill what they started — which also keeps a terminal's Ctrl-C, sent to
+/// warpcheck's group, from reaching them. Idempotent. The library never installs it itself: a
+/// host embedding warpcheck (Python) keeps its own handlers.
+void killProgramsOnTermination();
+
+struct SubprocessWarpOptions {
+  std::string command;         ///< the --command string
+  std::string outExt = ".flo";  ///< the extension of {out}: a flow format or an image format
+  double timeoutS = 60;         ///< per pair
+  int jobs = 1;                 ///< programs running at once, ≥ 1
+};
+
+/// True if `ext` (with its dot, case-insensitive) is a flow format readFlowFile reads; the
+/// image extensions are those of kImageOutExtensions.
+bool isFlowExtension(const std::string& ext);
+/// Extensions `--out-ext` accepts in image mode (OpenImageIO formats that are not flow formats).
+inline constexpr const char* kImageOutExtensions[] = {".tif", ".tiff", ".hdr", ".jpg",
+                                                      ".jpeg", ".bmp", ".tga", ".ppm"};
+
+/// The `--command` warp. Checks up front (InputError, exit 2): the command splits, its
+/// placeholders are known, the program exists and is executable, `outExt` is a flow or image
+/// extension, timeoutS > 0 and jobs ≥ 1. prepare() creates a private temporary directory
+/// (removed by the destructor, also when the run fails); each pair gets its own subdirectory
+/// there, removed when the pair is done. A program that exits non-zero, is killed by a signal,
+/// writes nothing or something unreadable or of the wrong size makes that pair `failed`, one
+/// past the time limit `timeout`, with the exit status and the stderr tail in the message.
+std::unique_ptr<Warp> makeSubprocessWarp(const SubprocessWarpOptions& options);
+
+}  // namespace warpcheck
