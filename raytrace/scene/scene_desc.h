@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace warpcheck {
 
@@ -74,12 +75,38 @@ struct ShadingDesc {
   double detailScaleM = 2.0;     ///< "detail_scale_m": finest detail wavelength
 };
 
+/// An object's file axes: "up_axis" "y" (glTF's rule; a file point (x, y, z) is placed at
+/// (x, −z, y)) or "z" (as is).
+enum class UpAxis { Y, Z };
+
+/// "transform": the pose at time 0; world point = translation + R(q) · (scale · p), p in z-up
+/// object space (after the up-axis conversion).
+struct ObjectTransform {
+  std::array<double, 3> translationM{0, 0, 0};   ///< "translation_m"
+  std::array<double, 4> rotationXyzw{0, 0, 0, 1};  ///< "rotation_xyzw": a unit quaternion
+  double scale = 1;                                ///< "scale": > 0
+};
+
+/// "objects"[k]: a mesh read from `file` by assimp (mesh_loader.h), placed by `transform`.
+struct ObjectDesc {
+  std::string name;          ///< "name": unique within the scene
+  std::string file;          ///< "file" as written
+  std::string resolvedPath;  ///< relative paths resolved against the scene file's directory
+  UpAxis upAxis = UpAxis::Y;  ///< "up_axis"
+  ObjectTransform transform;  ///< "transform"
+  std::string jsonPath;       ///< "/objects/k", for messages about this object
+};
+
 struct SceneDesc {
   std::string file;         ///< the scene file (for messages); empty for in-memory descriptions
   std::string name;         ///< "name", default: the file's stem
   std::string description;  ///< "description" (optional free text)
+  /// "terrain" is optional once a scene has objects; without it hasTerrain is false and
+  /// `terrain` holds its defaults (no heightfield is built).
+  bool hasTerrain = true;
   TerrainDesc terrain;
-  std::optional<ForestDesc> forest;
+  std::optional<ForestDesc> forest;  ///< needs a terrain
+  std::vector<ObjectDesc> objects;   ///< "objects" (optional), in file order
   ShadingDesc shading;
 
   /// The scene's seed for metadata: the procedural terrain seed, else the forest seed, else 0.
