@@ -19,6 +19,7 @@
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/flow/ground_truth.h>
 #include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/input_file.h>
 #include <warpcheck/flow/linearized_flow.h>
 #include <warpcheck/raytrace/render/renderer.h>
 #include <warpcheck/raytrace/scene/scene.h>
@@ -258,6 +259,54 @@ void prepareDatasetDirectory(const std::string& outDir) {
   }
 }
 
+// ---- the scene's copy -----------------------------------------------------------------------
+
+std::vector<SceneFileReference> sceneFileReferences(const SceneDesc& desc) {
+  std::vector<SceneFileReference> refs;
+  if (desc.hasTerrain && desc.terrain.type == TerrainDesc::Type::Heightmap) {
+    refs.push_back({"/terrain/file", desc.terrain.heightmap.resolvedPath});
+  }
+  // Mesh textures join here once the mesh loader lists them (issue 22).
+  for (const ObjectDesc& object : desc.objects) refs.push_back({object.jsonPath + "/file", object.resolvedPath});
+  return refs;
+}
+
+namespace {
+
+void copyFileInto(const std::string& from, const fs::path& to) {
+  const std::string bytes = readInputFile(from, kMaxImageFileBytes);
+  writeFileAtomically(to.string(), bytes);
+}
+
+}  // namespace
+
+std::string copySceneIntoDataset(const SceneDesc& desc, const std::string& datasetDir) {
+  if (desc.file.empty()) return "";
+  const fs::path dir = fs::path(datasetDir) / kDatasetSceneDir;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    throw RuntimeFailure(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+  }
+  // Ordered, so the copy keeps the original's key order; the values are re-printed exactly.
+  nlohmann::ordered_json json =
+      nlohmann::ordered_json::parse(readInputFile(desc.file, kMaxJsonFileBytes));
+  const std::string sceneName = fs::path(desc.file).filename().string();
+  std::vector<std::string> taken = {sceneName};
+  const std::vector<SceneFileReference> refs = sceneFileReferences(desc);
+  for (size_t k = 0; k < refs.size(); ++k) {
+    std::string name = fs::path(refs[k].path).filename().string();
+    if (std::find(taken.begin(), taken.end(), name) != taken.end()) {
+      name = fmt::format("{}-{}", k, name);
+    }
+    taken.push_back(name);
+    copyFileInto(refs[k].path, dir / name);
+    json[nlohmann::ordered_json::json_pointer(refs[k].jsonPointer)] = name;
+  }
+  writeFileAtomically((dir / sceneName).string(), json.dump(2) + "\n");
+  return std::string(kDatasetSceneDir) + "/" + sceneName;
+}
+
 // ---- export ---------------------------------------------------------------------------------
 
 void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOptions& options,
@@ -269,11 +318,14 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   if (frameCount < 1) throw InputError(pathFile, "/frames", "the path has no frames");
   // Every file goes to a staging directory beside --out, moved into place last
   // (docs/design.md §8): --out holds one complete dataset, never a mix of two runs.
-  StagedDirectory staged(finalOutDir, "--out", {kIndexFile, "frames", "flow"});
+  StagedDirectory staged(finalOutDir, "--out", {kIndexFile, "frames", "flow", kDatasetSceneDir});
   const std::string& outDir = staged.path();
   DatasetWriter writer(scene, path, options, outDir);
   if (writer.models().size() > 1) checkFlowModelInputs(in, size_t(in.pixelCount()));
   prepareDatasetDirectory(outDir);
+  // The dataset's own copy of the scene, so that the directory validates wherever it is moved;
+  // first, so that an unreadable referenced file fails before any frame is traced.
+  const std::string sceneCopy = copySceneIntoDataset(scene.desc(), outDir);
 
   const std::vector<DatasetPairSpec> pairs = datasetPairs(frameCount, options.refresh);
   const int total = frameCount + int(pairs.size());
@@ -317,7 +369,9 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   index["version"] = kDatasetVersion;
   index["warpcheck_version"] = WARPCHECK_VERSION;
   index["conventions"] = conventionsText();
-  index["scene"] = {{"name", scene.name()}, {"file", sceneFile}, {"seed", scene.seed()}};
+  index["scene"] = {{"name", scene.name()},
+                    {"file", sceneCopy.empty() ? sceneFile : sceneCopy},
+                    {"seed", scene.seed()}};
   index["path"] = {
       {"name", path.name}, {"file", pathFile}, {"fps", path.fps}, {"frames", frameCount}};
   index["intrinsics"] = intrinsicsJson(in);

@@ -27,6 +27,7 @@
 namespace warpcheck {
 
 class Scene;
+struct SceneDesc;
 struct CameraPath;
 
 /// Format name and version of dataset.json.
@@ -84,13 +85,35 @@ void checkDatasetDirectory(const std::string& outDir);
 /// dataset.json so that an interrupted run leaves none.
 void prepareDatasetDirectory(const std::string& outDir);
 
+/// A file a scene references: the JSON pointer of the key naming it and the path it was read
+/// from (relative paths resolved against the scene file's directory).
+struct SceneFileReference {
+  std::string jsonPointer;  ///< e.g. "/terrain/file", "/objects/2/file"
+  std::string path;
+};
+
+/// Every file `desc` references, in file order: the heightmap; the objects' meshes.
+std::vector<SceneFileReference> sceneFileReferences(const SceneDesc& desc);
+
+/// The dataset's own copy of its scene (kDatasetSceneDir): `desc.file` copied to
+/// `datasetDir`/scene/<its file name> with every reference of sceneFileReferences copied beside
+/// it and its key rewritten to the copy's name (a second file of the same name gets a "K-"
+/// prefix, K its position in the list), so the copy holds no path outside it. Returns the
+/// scene file relative to `datasetDir` ("scene/hills.json"); "" when `desc.file` is empty (an
+/// in-memory scene: nothing to copy). InputError naming a file that cannot be read;
+/// RuntimeFailure when a copy cannot be written.
+std::string copySceneIntoDataset(const SceneDesc& desc, const std::string& datasetDir);
+inline constexpr const char* kDatasetSceneDir = "scene";
+
 /// Renders every frame of `path` in `scene` and writes the dataset into `outDir` (layout
 /// above). Validates the options and prepares the directory first. Every file is written into
 /// a staging directory beside `outDir` that replaces it as a whole at the end
 /// (raytrace/io/staged_directory.h): `outDir` holds the previous complete dataset until then, and
 /// no file of it survives; an existing `outDir` holding other entries than dataset.json,
-/// frames/ and flow/ is an InputError. `sceneFile` and `pathFile` are
-/// recorded in dataset.json as given. Deterministic: the same inputs give the same bytes for
+/// frames/, flow/ and scene/ is an InputError. The scene is copied into the dataset
+/// (copySceneIntoDataset) and dataset.json records the copy, relative (`sceneFile` only for an
+/// in-memory scene); `pathFile` is recorded as given (validation needs no path file: the
+/// poses are in dataset.json). Deterministic: the same inputs give the same bytes for
 /// any thread count (dataset.json holds no time stamps).
 void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOptions& options,
                    const std::string& outDir, const std::string& sceneFile,

@@ -64,12 +64,18 @@ void writeImage16(const std::string& path, int width, int height, int channels,
 
 namespace {
 
-ImageFloat readImageFloatUncaught(const std::string& path) {
+ImageFloat readImageFloatUncaught(const std::string& path, int expectedWidth, int expectedHeight) {
   checkInputFile(path, kMaxImageFileBytes);  // no FIFO or device reaches OpenImageIO
-  auto in = OIIO::ImageInput::open(path);
+  // Colours as stored: without the hint OpenImageIO multiplies an unassociated alpha into them.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) throw InputError(path, "", fmt::format("cannot read image: {}", OIIO::geterror()));
   const OIIO::ImageSpec& spec = in->spec();
   const long long w = spec.width, h = spec.height;
+  if (expectedWidth > 0 && (w != expectedWidth || h != expectedHeight)) {
+    throw ImageSizeMismatch(path, w, h, expectedWidth, expectedHeight);
+  }
   checkImageSize(path, "width", w, "height", h);
   if (spec.nchannels < 1 || spec.nchannels > kMaxImageChannels || spec.depth > 1) {
     throw InputError(path, "header",
@@ -86,18 +92,28 @@ ImageFloat readImageFloatUncaught(const std::string& path) {
   image.gamma = spec.get_float_attribute("oiio:Gamma", 0.0f);
   image.channelNames = spec.channelnames;
   image.alphaChannel = spec.alpha_channel;
-  if (!spec.format.is_floating_point() && !spec.format.is_signed()) {
-    image.integerMax = std::ldexp(1.0, int(spec.format.size()) * 8) - 1.0;
+  if (!spec.format.is_floating_point()) {
+    image.integerSigned = spec.format.is_signed();
+    image.integerMax = std::ldexp(1.0, int(spec.format.size()) * 8 - int(image.integerSigned)) - 1.0;
   }
   return image;
 }
 
 }  // namespace
 
-ImageFloat readImageFloat(const std::string& path) {
+ImageSizeMismatch::ImageSizeMismatch(const std::string& file, long long width, long long height,
+                                     int expectedWidth, int expectedHeight)
+    : InputError(file, "size",
+                 fmt::format("{}x{} does not match the dataset's {}x{}", width, height,
+                             expectedWidth, expectedHeight)),
+      width(width), height(height) {}
+
+ImageFloat readImageFloat(const std::string& path, int expectedWidth, int expectedHeight) {
   LibraryStderr library;  // libpng prints its own line: fold it into the one error line
   try {
-    return readImageFloatUncaught(path);
+    return readImageFloatUncaught(path, expectedWidth, expectedHeight);
+  } catch (const ImageSizeMismatch&) {
+    throw;
   } catch (const InputError& e) {
     throw InputError(e.file(), e.where(), withLibraryText(e.whatPart(), library.take()));
   }

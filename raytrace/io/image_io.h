@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/render/frame.h>
 
 namespace warpcheck {
@@ -18,28 +19,41 @@ void writeImage8(const std::string& path, int width, int height, int channels,
 void writeImage16(const std::string& path, int width, int height, int channels,
                   const uint16_t* pixels);
 
-/// An image read as float samples (integer formats are normalised to [0, 1]: value / 255 or
-/// value / 65535, exactly invertible with a round to nearest).
+/// An image read as float samples (integer formats are normalised: unsigned codes to [0, 1] as
+/// value / 255 or value / 65535, signed ones as value / 32767, exactly invertible with a round to
+/// nearest). Colours are as stored: an unassociated alpha channel (PNG, TIFF ExtraSamples = 2) is
+/// not multiplied into them (OpenImageIO's "oiio:UnassociatedAlpha" read hint).
 struct ImageFloat {
   int width = 0, height = 0, channels = 0;
   std::vector<float> pixels;  ///< interleaved as above
   /// What the file says about its samples (for readers that convert to linear light):
   /// OpenImageIO's "oiio:ColorSpace" ("sRGB", "Linear", "GammaCorrected", …; "" when the file
   /// says nothing) and "oiio:Gamma" (0 when absent), the channel names, the alpha channel
-  /// (-1 when none) and, for files of unsigned integer samples (normalised as above), the
-  /// largest code (255, 65535; 0 for float files), so that a reader can recover code / max
-  /// exactly (OpenImageIO's float multiply can be one ulp off it).
+  /// (-1 when none) and, for files of integer samples (normalised as above), the largest code
+  /// (255, 65535, 32767 for int16; 0 for float files) and whether codes are signed, so that a
+  /// reader can recover code / max exactly (OpenImageIO's float multiply can be one ulp off it).
   std::string colorSpace;
   float gamma = 0;
   std::vector<std::string> channelNames;
   int alphaChannel = -1;
   double integerMax = 0;
+  bool integerSigned = false;
+};
+
+/// Thrown by readImageFloat when the header's size differs from the expected one: checked from
+/// the header, before any pixel is decoded (a 8192² PNG of zeros costs nothing to refuse).
+class ImageSizeMismatch : public InputError {
+ public:
+  ImageSizeMismatch(const std::string& file, long long width, long long height, int expectedWidth,
+                    int expectedHeight);
+  long long width, height;
 };
 
 /// Reads the first subimage of any OpenImageIO format. Unreadable, truncated or corrupt files
 /// and sizes above kMaxImageSide / kMaxImagePixels (or more than kMaxImageChannels channels)
-/// are InputErrors naming the file.
-ImageFloat readImageFloat(const std::string& path);
+/// are InputErrors naming the file. With `expectedWidth` > 0 the header's size must be
+/// expectedWidth × expectedHeight, else ImageSizeMismatch (before the caps and any decoding).
+ImageFloat readImageFloat(const std::string& path, int expectedWidth = 0, int expectedHeight = 0);
 inline constexpr int kMaxImageChannels = 16;
 
 /// sRGB transfer function (IEC 61966-2-1) of a linear value, clamped to [0, 1], as 8 bits

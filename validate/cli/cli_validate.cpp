@@ -34,7 +34,7 @@ constexpr int kExitValidationFailed = 1;
 
 struct ValidateArgs {
   std::string dataset, candidate, images, exrModel, model, out, scene;
-  std::string command, outExt = ".flo", plugin, pluginConfig;
+  std::string command, outKind, outExt, plugin, pluginConfig;
   double timeoutS = 60;
   int jobs = 0;  ///< 0: as many as warpcheck has threads
   std::vector<std::string> failAbove, failBelow;
@@ -57,6 +57,7 @@ std::string oneLine(std::string text) {
 SubprocessWarpOptions subprocessOptions(const ValidateArgs& args) {
   SubprocessWarpOptions options;
   options.command = args.command;
+  options.outKind = args.outKind == "image" ? WarpProduct::kImage : WarpProduct::kFlow;
   options.outExt = args.outExt;
   options.timeoutS = args.timeoutS;
   options.jobs = args.jobs > 0 ? args.jobs : workerThreads();
@@ -107,8 +108,8 @@ std::unique_ptr<Warp> chosenWarp(const ValidateArgs& args) {
   };
   onlyWith(!args.exrModel.empty(), !args.candidate.empty(), "--exr-model", "--candidate");
   onlyWith(!args.pluginConfig.empty(), !args.plugin.empty(), "--plugin-config", "--plugin");
-  if ((args.outExt != ".flo" || args.jobs != 0) && args.command.empty()) {
-    throw InputError("", "--out-ext/--jobs", "apply to --command only");
+  if ((!args.outKind.empty() || !args.outExt.empty() || args.jobs != 0) && args.command.empty()) {
+    throw InputError("", "--out-kind/--out-ext/--jobs", "apply to --command only");
   }
   std::unique_ptr<Warp> warp = chosen->make();
   if (!args.scene.empty() && warp->product() != WarpProduct::kImage) {
@@ -178,9 +179,16 @@ void runValidate(const ValidateArgs& args) {
   cli::reportOutput(out + "/results.json");
   if (!args.noReport) cli::reportOutput(out + "/report/index.html");
 
-  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed, {} timeout; {}\n", warp->name(),
+  // The first failed pair's reason (a program's last stderr line) right here: a program that
+  // fails everywhere (a missing module) is seen without opening results.json.
+  std::string firstFailure;
+  if (const PairValidation* p = firstUnjudgedPair(result)) {
+    firstFailure = fmt::format("; first {} {:06d}-{:06d}: {}", warpStatusName(p->status), p->base,
+                               p->target, briefMessage(p->message));
+  }
+  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed, {} timeout; {}{}\n", warp->name(),
              result.pairs.size(), result.ok, result.missing, result.failed, result.timeout,
-             headline(result));
+             headline(result), firstFailure);
   std::fflush(stdout);
   if (verdict.crossed) {
     fmt::print(stderr, "warpcheck: validation failed: {}\n", verdict.summary);
@@ -234,13 +242,19 @@ void addValidateCommand(CLI::App& app) {
       "Run a program per pair (any language; no shell unless you write sh -c '...'), e.g. "
       "'python3 warp.py {base_exr} {target_json} {out}'. Placeholders: {base_exr} the base "
       "frame EXR (R,G,B, Z), {target_json} a file with base, target, intrinsics, "
-      "world_from_base, world_from_target, p, time_s, {out} where to write the result (its "
-      "extension is --out-ext), {base} {target} frame numbers, {pair} BBBBBB-KKKKKK, {dataset} "
+      "world_from_base, world_from_target, p, time_s, {out} where to write the result (a flow "
+      "or, with --out-kind image, a warped image; its extension is --out-ext), {base} {target} frame numbers, {pair} BBBBBB-KKKKKK, {dataset} "
       "the dataset directory; {{ }} are literal braces. Words split like a shell: '...' and "
       "\"...\" quote, \\ escapes; no globs, no variables");
+  cmd->add_option("--out-kind", args->outKind,
+                  "With --command: what the program writes to {out}: flow (default; judged "
+                  "against the true flow) or image (the base frame's colour warped to the target "
+                  "view, read and judged exactly as --images)")
+      ->check(CLI::IsMember({"flow", "image"}));
   cmd->add_option("--out-ext", args->outExt,
-                  "With --command: the extension of {out}: a flow format (.flo .exr .png .npy "
-                  ".pfm) or a warped image (.tif .tiff .hdr .jpg .jpeg .bmp .tga .ppm)");
+                  "With --command: the extension of {out}, choosing only the file format: a flow "
+                  "format (.flo default, .exr .png .npy .pfm) or, with --out-kind image, any "
+                  "image format OpenImageIO reads (.exr default, .tif .png .jpg .ppm ...)");
   cmd->add_option("--timeout-s", args->timeoutS,
                   "With --command: seconds a pair's program may run; then it is killed with its "
                   "process group and the pair is 'timeout'");

@@ -258,15 +258,15 @@ std::string sequencesTable(const ValidationResult& r) {
   const std::string stat = headlineStat(r.product).name;
   std::string h = fmt::format(
       "<table class=\"sequences\"><tr><th>base frame</th><th>pairs</th><th>ok</th>"
-      "<th>missing</th><th>failed</th><th>{0}, mean</th><th>{0}, worst</th>"
+      "<th>missing</th><th>failed</th><th>timeout</th><th>{0}, mean</th><th>{0}, worst</th>"
       "<th>worst target</th></tr>\n",
       esc(stat));
   for (const SequenceSummary& s : sequenceSummaries(r)) {
     h += fmt::format(
         "<tr><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
-        "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
-        s.base, s.pairs, s.ok, s.missing, s.failed, fixedText(s.mean, 4), fixedText(s.worst, 4),
+        "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
+        s.base, s.pairs, s.ok, s.missing, s.failed, s.timeout, fixedText(s.mean, 4), fixedText(s.worst, 4),
         s.worstTarget < 0 ? "n/a" : std::to_string(s.worstTarget));
   }
   return h + "</table>\n";

@@ -135,12 +135,16 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
                          {"ok", seq.ok},
                          {"missing", seq.missing},
                          {"failed", seq.failed},
+                         {"timeout", seq.timeout},
                          {"stat", headline.name},
                          {"mean", jnum(seq.mean)},
                          {"worst", jnum(seq.worst)},
                          {"worst_target", seq.worstTarget < 0
                                               ? nlohmann::ordered_json()
                                               : nlohmann::ordered_json(seq.worstTarget)}});
+    if (result.product == WarpProduct::kFlow) {
+      sequences.back()["all_mean_px_max"] = jnum(seq.allMeanMax);
+    }
   }
   j["sequences"] = std::move(sequences);
 

@@ -24,7 +24,7 @@ std::string lowercase(std::string s) {
   return s;
 }
 
-enum class Transfer { kLinear, kSrgb, kGamma };
+enum class Transfer { kLinear, kSrgb, kRec709, kGamma };
 
 /// How the file's samples become linear light (see readWarpedImage).
 Transfer transferOf(const ImageFloat& image, const std::string& file) {
@@ -33,6 +33,7 @@ Transfer transferOf(const ImageFloat& image, const std::string& file) {
   if (space == "srgb" || space == "srgb_texture" || space == "srgb_rec709_scene") {
     return Transfer::kSrgb;
   }
+  if (space == "rec709") return Transfer::kRec709;  // OpenImageIO's name for Netpbm's curve
   if (space.find("linear") != std::string::npos || space.rfind("lin_", 0) == 0) {
     return Transfer::kLinear;
   }
@@ -42,13 +43,18 @@ Transfer transferOf(const ImageFloat& image, const std::string& file) {
   }
   throw InputError(file, "oiio:ColorSpace",
                    fmt::format("colour space '{}' (gamma {}) is not one warpcheck converts to "
-                               "linear light (sRGB, linear, or a positive gamma)",
+                               "linear light (sRGB, Rec709, linear, or a positive gamma)",
                                image.colorSpace, image.gamma));
 }
 
 /// sRGB decoding, IEC 61966-2-1:1999 §5.2 (the inverse of linearToSrgb8 in image_io.h).
 float srgbToLinear(double v) {
   return float(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
+}
+
+/// ITU-R BT.709-6 §1.2 inverse OETF: V < 4.5 × 0.018 ? V / 4.5 : ((V + 0.099) / 1.099)^(1/0.45).
+float rec709ToLinear(double v) {
+  return float(v < 0.081 ? v / 4.5 : std::pow((v + 0.099) / 1.099, 1.0 / 0.45));
 }
 
 /// Which source channel feeds each of R, G, B: named R, G, B first, else the first three
@@ -73,30 +79,38 @@ std::array<int, 3> colourChannels(const ImageFloat& image) {
 
 /// The linear value of an encoded one (see readWarpedImage).
 float decode(double v, Transfer transfer, double gamma) {
-  return transfer == Transfer::kSrgb    ? srgbToLinear(v)
-         : transfer == Transfer::kGamma ? float(std::pow(v, gamma))
-                                        : float(v);
+  return transfer == Transfer::kSrgb     ? srgbToLinear(v)
+         : transfer == Transfer::kRec709 ? rec709ToLinear(v)
+         : transfer == Transfer::kGamma  ? float(std::pow(v, gamma))
+                                         : float(v);
 }
 
-/// For files of 8- or 16-bit codes, the linear value of every code (a table lookup instead of
-/// a pow per sample: decoding a PNG costs about as much as reading it otherwise); empty for
-/// others.
-std::vector<float> decodeTable(const ImageFloat& image, Transfer transfer) {
-  std::vector<float> table;
+/// For files of 8- or 16-bit codes (signed or not), the linear value of every code, from the
+/// lowest (0, or −(max + 1) when signed) up: a table lookup instead of a pow per sample
+/// (decoding a PNG costs about as much as reading it otherwise); empty for others.
+struct DecodeTable {
+  std::vector<float> values;
+  long lowest = 0;
+};
+DecodeTable decodeTable(const ImageFloat& image, Transfer transfer) {
+  DecodeTable table;
   if (!(image.integerMax > 0 && image.integerMax <= 65535)) return table;
-  table.resize(size_t(image.integerMax) + 1);
-  for (size_t code = 0; code < table.size(); ++code) {
-    table[code] = decode(double(code) / image.integerMax, transfer, double(image.gamma));
+  table.lowest = image.integerSigned ? -long(image.integerMax) - 1 : 0;
+  table.values.resize(size_t(long(image.integerMax) - table.lowest + 1));
+  for (size_t k = 0; k < table.values.size(); ++k) {
+    const double code = double(long(k) + table.lowest);
+    table.values[k] = decode(code / image.integerMax, transfer, double(image.gamma));
   }
   return table;
 }
 
 }  // namespace
 
-WarpedImage readWarpedImage(const std::string& file) {
-  const ImageFloat image = readImageFloat(file);
+WarpedImage readWarpedImage(const std::string& file, int expectedWidth, int expectedHeight) {
+  const ImageFloat image = readImageFloat(file, expectedWidth, expectedHeight);
   const Transfer transfer = transferOf(image, file);
-  const std::vector<float> table = decodeTable(image, transfer);
+  const DecodeTable table = decodeTable(image, transfer);
+  const long highest = table.lowest + long(table.values.size()) - 1;
   const std::array<int, 3> rgb = colourChannels(image);
   const bool alpha = image.alphaChannel >= 0 && image.alphaChannel < image.channels;
   WarpedImage out;
@@ -111,8 +125,11 @@ WarpedImage readWarpedImage(const std::string& file) {
     for (size_t c = 0; c < 3; ++c) {
       const float v = src[rgb[c]];
       // Integer codes exactly (the normalised float can be an ulp off code / max).
-      dst[c] = table.empty() ? decode(double(v), transfer, double(image.gamma))
-                             : table[size_t(std::lround(double(v) * image.integerMax))];
+      dst[c] = table.values.empty()
+                   ? decode(double(v), transfer, double(image.gamma))
+                   : table.values[size_t(std::clamp(std::lround(double(v) * image.integerMax),
+                                                    table.lowest, highest) -
+                                         table.lowest)];
     }
     if (alpha) dst[3] = src[image.alphaChannel];
   }
@@ -172,7 +189,9 @@ class ImageDirWarp : public Warp {
     }
     out.file = dir_ + "/" + it->second;
     try {
-      out.image = readWarpedImage(out.file);
+      out.image = readWarpedImage(out.file, input.intrinsics.width, input.intrinsics.height);
+    } catch (const ImageSizeMismatch&) {
+      throw;  // a file of another size is bad input: exit 2 (docs/validate-your-warp.md)
     } catch (const InputError& e) {
       out.status = WarpStatus::kFailed;
       out.message = e.what();

@@ -12,6 +12,7 @@
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/raytrace/io/image_io.h>
 #include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/validate/warps/image_warp.h>
 #include <warpcheck/validate/warps/subprocess_warp.h>
 
 #include <algorithm>
@@ -292,15 +293,31 @@ std::string replaceAll(std::string text, const std::string& from, const std::str
   return text;
 }
 
-/// A warped image as WarpedImage: RGB or RGBA (alpha < 0.5 = hole), samples as read (float
-/// formats as stored, integer formats normalised to [0, 1]).
-WarpedImage readWarpedImage(const std::string& path) {
-  ImageFloat image = readImageFloat(path);
-  if (image.channels != 3 && image.channels != 4) {
-    throw InputError(path, "channels",
-                     fmt::format("{} channels; a warped image needs RGB or RGBA", image.channels));
+/// The flow extensions, as readFlowFile reads them.
+constexpr const char* kFlowExtensions[] = {".exr", ".flo", ".png", ".npy", ".pfm"};
+
+/// options.outExt checked against options.outKind (defaulted when empty).
+std::string checkedOutExt(const SubprocessWarpOptions& options) {
+  const bool image = options.outKind == WarpProduct::kImage;
+  if (options.outExt.empty()) return image ? ".exr" : ".flo";
+  const std::string ext = lowercase(options.outExt);
+  const std::vector<std::string> images = readableImageExtensions();
+  const bool isImage = std::find(images.begin(), images.end(), ext) != images.end();
+  if (image && !isImage) {
+    throw InputError("", "--out-ext",
+                     fmt::format("'{}' is not an image format OpenImageIO reads (with --out-kind "
+                                 "image {{out}} is a warped image, e.g. .exr .tif .png .jpg .ppm){}",
+                                 options.outExt,
+                                 isFlowExtension(ext) ? "; for a flow drop --out-kind image" : ""));
   }
-  return WarpedImage{image.width, image.height, image.channels, std::move(image.pixels)};
+  if (!image && !isFlowExtension(ext)) {
+    throw InputError("", "--out-ext",
+                     fmt::format("'{}' is not a flow format ({}); with --out-kind flow (the "
+                                 "default) {{out}} is a flow field{}",
+                                 options.outExt, fmt::join(kFlowExtensions, " "),
+                                 isImage ? "; for a warped image add --out-kind image" : ""));
+  }
+  return options.outExt;
 }
 
 class SubprocessWarp : public Warp {
@@ -315,15 +332,8 @@ class SubprocessWarp : public Warp {
     if (options_.jobs < 1) {
       throw InputError("", "--jobs", fmt::format("{} is not ≥ 1", options_.jobs));
     }
-    const std::string ext = lowercase(options_.outExt);
-    image_ = std::find(std::begin(kImageOutExtensions), std::end(kImageOutExtensions), ext) !=
-             std::end(kImageOutExtensions);
-    if (!image_ && !isFlowExtension(ext)) {
-      throw InputError("", "--out-ext",
-                       fmt::format("'{}' is neither a flow extension (.exr .flo .png .npy .pfm) "
-                                   "nor an image extension ({})",
-                                   options_.outExt, fmt::join(kImageOutExtensions, " ")));
-    }
+    image_ = options_.outKind == WarpProduct::kImage;
+    options_.outExt = checkedOutExt(options_);
     // Placeholders checked once on dummy values: an unknown name fails before any pair.
     std::map<std::string, std::string> dummy;
     for (const char* p : kCommandPlaceholders) dummy[p] = "x";
@@ -414,7 +424,8 @@ class SubprocessWarp : public Warp {
     int width = 0, height = 0;
     try {
       if (image_) {
-        result.image = readWarpedImage(out);
+        // The one reader of `--images` (image_warp.h), the size compared from the header.
+        result.image = readWarpedImage(out, intrinsics.width, intrinsics.height);
         width = result.image.width;
         height = result.image.height;
       } else {
@@ -422,6 +433,10 @@ class SubprocessWarp : public Warp {
         width = result.flow.width;
         height = result.flow.height;
       }
+    } catch (const ImageSizeMismatch& e) {
+      result.message = fmt::format("program wrote {}x{} but the dataset's frames are {}x{}",
+                                   e.width, e.height, intrinsics.width, intrinsics.height);
+      return result;
     } catch (const InputError& e) {
       result.message = fmt::format("program's output is unreadable: {}", e.what());
       return result;
@@ -612,7 +627,8 @@ ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS) {
 
 bool isFlowExtension(const std::string& ext) {
   const std::string e = lowercase(ext);
-  return e == ".exr" || e == ".flo" || e == ".png" || e == ".npy" || e == ".pfm";
+  return std::find(std::begin(kFlowExtensions), std::end(kFlowExtensions), e) !=
+         std::end(kFlowExtensions);
 }
 
 std::unique_ptr<Warp> makeSubprocessWarp(const SubprocessWarpOptions& options) {

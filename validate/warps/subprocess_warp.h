@@ -72,25 +72,28 @@ ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS);
 void killProgramsOnTermination();
 
 struct SubprocessWarpOptions {
-  std::string command;         ///< the --command string
-  std::string outExt = ".flo";  ///< the extension of {out}: a flow format or an image format
-  double timeoutS = 60;         ///< per pair
-  int jobs = 1;                 ///< programs running at once, ≥ 1
+  std::string command;  ///< the --command string
+  /// What the program returns (--out-kind): a flow field or a warped image. Explicit, never
+  /// guessed from the extension (.png and .exr are both).
+  WarpProduct outKind = WarpProduct::kFlow;
+  /// The extension of {out} (--out-ext), choosing only the file format: for flows one that
+  /// readFlowFile reads, for images one that readWarpedImage reads (the same files as
+  /// `--images`). Empty: .flo for flows, .exr for images.
+  std::string outExt;
+  double timeoutS = 60;  ///< per pair
+  int jobs = 1;          ///< programs running at once, ≥ 1
 };
 
-/// True if `ext` (with its dot, case-insensitive) is a flow format readFlowFile reads; the
-/// image extensions are those of kImageOutExtensions.
+/// True if `ext` (with its dot, case-insensitive) is a flow format readFlowFile reads.
 bool isFlowExtension(const std::string& ext);
-/// Extensions `--out-ext` accepts in image mode (OpenImageIO formats that are not flow formats).
-inline constexpr const char* kImageOutExtensions[] = {".tif", ".tiff", ".hdr", ".jpg",
-                                                      ".jpeg", ".bmp", ".tga", ".ppm"};
 
 /// The `--command` warp. Checks up front (InputError, exit 2): the command splits, its
-/// placeholders are known, the program exists and is executable, `outExt` is a flow or image
-/// extension, timeoutS > 0 and jobs ≥ 1. prepare() creates a private temporary directory
+/// placeholders are known, the program exists and is executable, `outExt` is an extension of
+/// `outKind` (naming --out-kind when it is one of the other kind), timeoutS > 0 and jobs ≥ 1. prepare() creates a private temporary directory
 /// (removed by the destructor, also when the run fails); each pair gets its own subdirectory
 /// there, removed when the pair is done. A program that exits non-zero, is killed by a signal,
-/// writes nothing or something unreadable or of the wrong size makes that pair `failed`, one
+/// writes nothing or something unreadable or of the wrong size (compared from the file's header,
+/// before decoding) makes that pair `failed`, one
 /// past the time limit `timeout`, with the exit status and the stderr tail in the message.
 std::unique_ptr<Warp> makeSubprocessWarp(const SubprocessWarpOptions& options);
 

@@ -163,16 +163,18 @@ std::string datasetSceneFile(const DatasetIndex& dataset, const std::string& ove
     if (!fs::exists(override, ec)) throw InputError(override, "--scene", "does not exist");
     return override;
   }
+  // A relative path is the dataset's own copy (scene/NAME.json) first; datasets written before
+  // the copy recorded the path as typed, relative to where `dataset` ran.
   const fs::path recorded(dataset.sceneFile);
   std::vector<fs::path> tried = {recorded};
-  if (recorded.is_relative()) tried.push_back(fs::path(dataset.dir) / recorded);
+  if (recorded.is_relative()) tried.insert(tried.begin(), fs::path(dataset.dir) / recorded);
   for (const fs::path& p : tried) {
     if (!p.empty() && fs::exists(p, ec)) return p.string();
   }
   throw InputError(dataset.pathOf("dataset.json"), "/scene/file",
                    fmt::format("scene file '{}' not found{}: image validation traces the scene "
                                "to split covisible from disoccluded pixels; pass --scene FILE",
-                               dataset.sceneFile,
+                               tried.front().string(),
                                tried.size() > 1 ? fmt::format(" (nor {})", tried[1].string())
                                                 : std::string()));
 }
@@ -264,9 +266,14 @@ std::vector<SequenceSummary> sequenceSummaries(const ValidationResult& result) {
     SequenceSummary& s = *it;
     ++s.pairs;
     s.missing += pair.status == WarpStatus::kMissing;
-    s.failed += pair.status == WarpStatus::kFailed || pair.status == WarpStatus::kTimeout;
+    s.failed += pair.status == WarpStatus::kFailed;
+    s.timeout += pair.status == WarpStatus::kTimeout;
     if (pair.status != WarpStatus::kOk) continue;
     ++s.ok;
+    if (result.product == WarpProduct::kFlow) {
+      const double all = pairStat(pair, "all_mean_px");
+      if (std::isfinite(all) && !(all <= s.allMeanMax)) s.allMeanMax = all;
+    }
     const double v = pairStat(pair, headline.name);
     if (!std::isfinite(v)) continue;
     int& n = finite[size_t(it - out.begin())];
@@ -374,9 +381,51 @@ Gate parseGate(const std::string& text, bool above, const char* flag, WarpProduc
   return gate;
 }
 
+std::string briefMessage(const std::string& message) {
+  constexpr size_t kMaxBytes = 300;
+  const size_t firstEnd = message.find('\n');
+  std::string text = message.substr(0, firstEnd);
+  if (firstEnd != std::string::npos) {
+    size_t end = message.size();
+    while (end > firstEnd && message[end - 1] == '\n') --end;
+    const size_t lastBegin = message.rfind('\n', end - 1) + 1;
+    if (lastBegin > firstEnd) text += " … " + message.substr(lastBegin, end - lastBegin);
+  }
+  if (text.size() > kMaxBytes) {
+    size_t cut = kMaxBytes;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+    text = text.substr(0, cut) + "…";
+  }
+  return text;
+}
+
+const PairValidation* firstUnjudgedPair(const ValidationResult& result) {
+  for (const PairValidation& pair : result.pairs) {
+    if (pair.status == WarpStatus::kFailed || pair.status == WarpStatus::kTimeout) return &pair;
+  }
+  return nullptr;
+}
+
 GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& gates) {
   GateVerdict verdict;
+  if (gates.empty()) return verdict;
+  // A pair the warp could not do crosses every gate; so does a run with nothing judged.
+  if (const PairValidation* first = firstUnjudgedPair(result)) {
+    verdict.crossed = true;
+    verdict.crossings = result.failed + result.timeout;
+    verdict.summary = fmt::format(
+        "{} failed and {} timeout of {} pairs (a pair the warp could not do crosses every "
+        "gate); first {:06d}-{:06d} {}: {}",
+        result.failed, result.timeout, result.pairs.size(), first->base, first->target,
+        warpStatusName(first->status), briefMessage(first->message));
+  } else if (result.ok == 0) {
+    verdict.crossed = true;
+    verdict.summary = fmt::format(
+        "no pair was judged ({} of {} missing): a gate needs at least one ok pair",
+        result.missing, result.pairs.size());
+  }
   int crossedGates = 0;
+  std::string valueSummary;
   for (const Gate& gate : gates) {
     int crossings = 0;
     const PairValidation* worst = nullptr;
@@ -398,18 +447,21 @@ GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& 
     }
     if (crossings == 0) continue;
     verdict.crossings += crossings;
-    if (!verdict.crossed) {
-      verdict.summary =
+    if (crossedGates == 0) {
+      valueSummary =
           fmt::format("{} {} {} in {} of {} judged pairs; worst pair {:06d}-{:06d}: {} = {}",
                       gate.stat, gate.above ? ">" : "<", gate.bound, crossings, result.ok,
                       worst->base, worst->target, gate.stat, worstValue);
     }
-    verdict.crossed = true;
     ++crossedGates;
   }
   if (crossedGates > 1) {
-    verdict.summary += fmt::format(" (and {} more crossed bound{}, see results.json)",
-                                   crossedGates - 1, crossedGates > 2 ? "s" : "");
+    valueSummary += fmt::format(" (and {} more crossed bound{}, see results.json)",
+                                crossedGates - 1, crossedGates > 2 ? "s" : "");
+  }
+  if (crossedGates > 0) {
+    verdict.summary = verdict.crossed ? verdict.summary + "; " + valueSummary : valueSummary;
+    verdict.crossed = true;
   }
   return verdict;
 }

@@ -62,9 +62,12 @@ HeadlineStat headlineStat(WarpProduct product);
 /// §4), summarised over its ok pairs by the headline statistic's finite values.
 struct SequenceSummary {
   int base = 0;
-  int pairs = 0, ok = 0, missing = 0, failed = 0;  ///< failed includes timeouts
+  int pairs = 0, ok = 0, missing = 0, failed = 0, timeout = 0;
   double mean = NAN, worst = NAN;  ///< of the headline statistic
   int worstTarget = -1;            ///< target of the worst pair (first on ties); -1 when none
+  /// Flow warps: the max of the all-set mean EPE (all_mean_px) over the ok pairs with a finite
+  /// one; NaN when none, and for image warps.
+  double allMeanMax = NAN;
 };
 
 /// The summaries of `result`, one per base frame in order of first appearance. NaN statistics
@@ -92,7 +95,8 @@ ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
 
 /// The scene file an image validation traces: `override` when given, else the dataset's
 /// scene.file as recorded by `warpcheck dataset` — as is when absolute, else relative to the
-/// current directory (as it was given) or, failing that, to the dataset directory. InputError
+/// dataset directory (the dataset's own copy, scene/NAME.json) or, failing that, to the
+/// current directory (datasets written before the copy recorded the path as typed). InputError
 /// naming dataset.json's /scene/file (or `--scene`) when no such file exists.
 std::string datasetSceneFile(const DatasetIndex& dataset, const std::string& override);
 
@@ -120,14 +124,26 @@ struct Gate {
 Gate parseGate(const std::string& text, bool above, const char* flag,
                WarpProduct product = WarpProduct::kFlow);
 
-/// The outcome of the gates over the ok pairs of a result.
+/// The outcome of the gates. With at least one gate, a pair that is `failed` or `timeout`
+/// crosses the gates (a warp that could not do a pair never passes one), and a result without
+/// any ok pair crosses them too (nothing judged is not a pass); `missing` pairs are left to
+/// --require-all. Without gates nothing is crossed.
 struct GateVerdict {
   bool crossed = false;
-  int crossings = 0;  ///< (pair, gate) crossings
-  /// One line naming the first crossed gate's worst pair and value, and how many other gates
-  /// were crossed.
+  int crossings = 0;  ///< (pair, gate) crossings by value, plus the failed and timeout pairs
+  /// One line: the failed/timeout pairs (counts, the first one and its message, briefly) or the
+  /// absence of any judged pair, then the first gate crossed by value with its worst pair and
+  /// value, and how many other gates were crossed.
   std::string summary;
 };
 GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& gates);
+
+/// A pair's message on one line for a summary: its first line and, when it has more (a
+/// program's stderr tail), " … " and its last line, cut to about 300 bytes on a character
+/// boundary.
+std::string briefMessage(const std::string& message);
+
+/// The first pair of `result` that is failed or timeout (nullptr when none).
+const PairValidation* firstUnjudgedPair(const ValidationResult& result);
 
 }  // namespace warpcheck
