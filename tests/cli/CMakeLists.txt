@@ -11,3 +11,5 @@ target_compile_definitions(test_cli_validate_adapters PRIVATE
   WARPCHECK_MISSING_WARP_PLUGIN="$<TARGET_FILE:warpcheck_plugin_missing_warp>")
 add_dependencies(test_cli_validate_adapters warpcheck_example_plugin warpcheck_plugin_bad_abi
                  warpcheck_plugin_missing_warp)
+warpcheck_test(test_cli_image_reader warpcheck::report test_cli_image_reader.cpp)
+warpcheck_test(test_cli_dataset_copy warpcheck::report test_cli_dataset_copy.cpp)

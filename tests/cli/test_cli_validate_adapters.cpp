@@ -396,7 +396,7 @@ TEST_F(CliValidateAdaptersTest, BadCommandsAreExitTwoBeforeAnyPair) {
       {"--command '/etc/passwd {out}'", "program '/etc/passwd' is not an executable file"},
       {"--command 'true {base_exr} {outt}'", "unknown placeholder '{outt}'"},
       {"--command \"true 'open\"", "unterminated ' quote"},
-      {"--command 'true {out}' --out-ext .txt", "'.txt' is neither a flow extension"},
+      {"--command 'true {out}' --out-ext .txt", "'.txt' is not a flow format"},
       {"--command 'true {out}' --timeout-s 0", "--timeout-s: 0 is not a positive number"},
       {"--model di --jobs 2", "apply to --command only"},
       {"--model di --command true", "give exactly one of"},
@@ -409,11 +409,12 @@ TEST_F(CliValidateAdaptersTest, BadCommandsAreExitTwoBeforeAnyPair) {
   }
 }
 
-TEST_F(CliValidateAdaptersTest, AnImageExtensionMakesTheProgramAnImageWarp) {
+TEST_F(CliValidateAdaptersTest, OutKindImageMakesTheProgramAnImageWarp) {
   if (std::system("command -v oiiotool >/dev/null 2>&1") != 0) GTEST_SKIP() << "no oiiotool";
   // The "warp" copies the base frame's colour as a float TIFF: the image returned must be it.
   SubprocessWarpOptions options;
   options.command = "oiiotool {base_exr} --ch R,G,B -d float -o {out}";
+  options.outKind = WarpProduct::kImage;
   options.outExt = ".tif";
   const std::unique_ptr<Warp> warp = makeSubprocessWarp(options);
   EXPECT_EQ(warp->product(), WarpProduct::kImage);
@@ -469,6 +470,56 @@ TEST_F(CliValidateAdaptersTest, PluginErrorOnOnePairFailsThatPairOnly) {
   EXPECT_NE(bad.err.find("example plugin: unknown config 'nonsense'"), std::string::npos)
       << bad.err;
   EXPECT_FALSE(fs::exists(path("bad")));
+}
+
+TEST_F(CliValidateAdaptersTest, AGateIsCrossedByAProgramThatFailsEveryPair) {
+  // The README's python3 example where python3 lacks numpy: every pair fails.
+  const std::string failing =
+      "--command \"sh -c 'echo Traceback >&2; echo ModuleNotFoundError: numpy >&2; exit 1' "
+      "{out}\"";
+  RunResult r = validate(failing, path("nogate"));
+  EXPECT_EQ(r.exitCode, 0) << r.err;  // without a gate a failed pair is reported, not gated
+  // The summary line names the first failed pair and its program's last stderr line.
+  EXPECT_NE(r.out.find("5 failed, 0 timeout; largest noc mean EPE n/a px; first failed "
+                       "000000-000001: program exited with status 1; last stderr lines: … "
+                       "ModuleNotFoundError: numpy"),
+            std::string::npos)
+      << r.out;
+  r = validate(failing + " --fail-above noc_mean_px=0.5", path("gate"));
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_NE(r.err.find("warpcheck: validation failed: 5 failed and 0 timeout of 5 pairs"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("first failed 000000-000001: program exited with status 1"),
+            std::string::npos)
+      << r.err;
+  const nlohmann::json j = nlohmann::json::parse(test::readText(path("gate/results.json")));
+  EXPECT_EQ(j["gates"]["crossed"], true);
+  EXPECT_EQ(j["gates"]["crossings"], 5);
+  // A timeout crosses a gate too.
+  r = validate("--command 'sleep 5' --timeout-s 0.2 --fail-below noc_density=0", path("slow"));
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_NE(r.err.find("0 failed and 5 timeout of 5 pairs"), std::string::npos) << r.err;
+}
+
+TEST_F(CliValidateAdaptersTest, AGateWithNoJudgedPairIsNotAPass) {
+  const fs::path empty = dir_ / "empty";
+  fs::create_directories(empty);
+  RunResult r = validate("--candidate '" + empty.string() + "' --fail-above noc_mean_px=0.5",
+                         path("o"));
+  EXPECT_EQ(r.exitCode, 1) << r.err;
+  EXPECT_NE(r.err.find("no pair was judged (5 of 5 missing): a gate needs at least one ok pair"),
+            std::string::npos)
+      << r.err;
+  // Missing pairs beside judged ones stay --require-all's business.
+  const fs::path some = dir_ / "some";
+  writeDepthWarpFiles(some);
+  fs::remove(some / "000000-000001.flo");
+  r = validate("--candidate '" + some.string() + "' --fail-above noc_mean_px=0.5", path("o2"));
+  EXPECT_EQ(r.exitCode, 0) << r.err;
+  r = validate("--candidate '" + some.string() + "' --fail-above noc_mean_px=0.5 --require-all",
+               path("o3"));
+  EXPECT_EQ(r.exitCode, 1) << r.err;
 }
 
 }  // namespace

@@ -147,7 +147,19 @@ void runValidate(const ValidateArgs& args) {
   const DatasetIndex dataset = readDatasetIndex(args.dataset);
   const std::string out =
       args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
-  checkValidationOut(out);
+  if (args.out.empty()) {
+    // The default OUT lives inside the dataset: a read-only or shared dataset cannot hold it.
+    try {
+      checkValidationOut(out);
+    } catch (const InputError& e) {
+      throw InputError(args.dataset, "--out",
+                       fmt::format("{} ({}); the default OUT is inside the dataset, so for a "
+                                   "read-only or shared dataset give --out DIR",
+                                   e.whatPart(), out));
+    }
+  } else {
+    checkValidationOut(out);
+  }
   // Made before the work so that an OUT of foreign files is refused before any pair is judged.
   StagedDirectory staged(out, "--out", validationEntries());
 

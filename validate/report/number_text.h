@@ -27,6 +27,12 @@ inline std::string fixedText(double v, int decimals) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, decimals) : "n/a";
 }
 
+/// A computed value a person reads (a colour scale's end, a fraction): four significant digits
+/// ("5e-06", not the round-trip "4.9999999999999996e-06"), "n/a" when not finite.
+inline std::string readableText(double v) {
+  return std::isfinite(v) ? fmt::format("{:.4g}", v) : "n/a";
+}
+
 /// A value as given (the paper's numbers, thresholds): shortest form, "n/a" when not finite.
 inline std::string shortText(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "n/a"; }
 

@@ -135,7 +135,7 @@ std::string worstFrameHtml(const SequenceOutput& o) {
                     "pixels (viridis, 0 to {} px{}). Grey: outside the all set (sky, behind the "
                     "camera); black: no estimate. Over the {} pixels of the all set: mean {} px "
                     "(results.json total_all_mean_px of this frame: {} px), p99 {} px, max {} px.",
-                    shortText(o.error.scaleMaxPx),
+                    readableText(o.error.scaleMaxPx),
                     o.error.clipped ? "; larger errors show in the top colour" : "", o.error.pixels,
                     pixelText(o.error.meanPx), pixelText(o.resultsTotalMeanPx),
                     pixelText(o.error.p99Px), pixelText(o.error.maxPx)),
@@ -176,7 +176,7 @@ std::string worstFrameHtml(const SequenceOutput& o) {
       h += imageFigure(o.holesPng, "hole mask", w, ht,
                        fmt::format("Hole mask of the splat: white where nothing landed "
                                    "({:.2f} % of the frame; results.json hole_frac: {}).",
-                                   o.imageHoleFrac * 100, shortText(o.resultsHoleFrac)));
+                                   o.imageHoleFrac * 100, readableText(o.resultsHoleFrac)));
     }
     h += "</div>\n";
   }

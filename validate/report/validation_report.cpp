@@ -157,8 +157,8 @@ std::optional<svg::LinePlot> dofPlot(const ValidationResult& r, int dof) {
 std::string verdictHtml(const ValidationResult& r, const std::vector<Gate>& gates,
                         const GateVerdict& verdict) {
   std::string h = fmt::format(
-      "<p class=\"facts\">{} pairs: {} ok, {} missing, {} failed.</p>\n", r.pairs.size(), r.ok,
-      r.missing, r.failed);
+      "<p class=\"facts\">{} pairs: {} ok, {} missing, {} failed, {} timeout.</p>\n",
+      r.pairs.size(), r.ok, r.missing, r.failed, r.timeout);
   if (gates.empty()) return h + "<p class=\"facts\">No --fail-above/--fail-below bounds.</p>\n";
   h += "<table class=\"gates\"><tr><th>bound</th><th>pairs crossing it</th></tr>\n";
   for (const Gate& g : gates) {
@@ -347,7 +347,7 @@ std::string worstPairHtml(const ValidationResult& r, bool images) {
                   "px{}). Grey: outside the all set (sky, behind the camera); black: no "
                   "estimate. Over the {} pixels of the all set with an estimate: mean {} px, "
                   "p99 {} px, max {} px.",
-                  shortText(stats.scaleMaxPx),
+                  readableText(stats.scaleMaxPx),
                   stats.clipped ? "; larger errors show in the top colour" : "", stats.pixels,
                   pixelText(stats.meanPx), pixelText(stats.p99Px), pixelText(stats.maxPx)),
       "<br/>" + bar);

@@ -49,45 +49,63 @@ double windowSsim(const std::array<double, kMoments>& m) {
 }
 
 /// The SSIM sums of the centre rows [y0, y1): rows y0 − 5 … y1 + 4 filtered horizontally
-/// into `rows`, then each centre's window vertically.
+/// into `rows`, per class of pixel (its set; one class without sets), then each centre's window
+/// vertically. sums[0]: windows of every non-hole pixel; sums[1 + s]: centres of set s with
+/// windows of the non-hole pixels of set s only.
 void ssimBand(std::span<const double> a, std::span<const double> b, int width, int y0, int y1,
-              std::span<const uint8_t> holes, std::span<const uint8_t> sets,
+              std::span<const uint8_t> holes, std::span<const uint8_t> sets, int classes,
               std::vector<std::pair<double, size_t>>& sums) {
   static const std::array<double, kSsimWindow> g = gaussianTaps();
   const int cols = width - 2 * kRadius;
   const int inRows = y1 - y0 + 2 * kRadius;
-  std::vector<double> rows(size_t(kMoments) * size_t(inRows) * size_t(cols));
-  auto at = [&](int moment, int r, int c) -> double& {
-    return rows[(size_t(moment) * size_t(inRows) + size_t(r)) * size_t(cols) + size_t(c)];
+  const size_t plane = size_t(inRows) * size_t(cols);
+  std::vector<double> rows(size_t(classes) * size_t(kMoments) * plane);
+  auto at = [&](int cls, int moment, int r, int c) -> double& {
+    return rows[(size_t(cls) * size_t(kMoments) + size_t(moment)) * plane +
+                size_t(r) * size_t(cols) + size_t(c)];
   };
+  std::vector<std::array<double, kMoments>> m(size_t(classes));
   for (int r = 0; r < inRows; ++r) {
     const size_t rowStart = size_t(y0 - kRadius + r) * size_t(width);
     for (int c = 0; c < cols; ++c) {
-      std::array<double, kMoments> m{};
+      std::fill(m.begin(), m.end(), std::array<double, kMoments>{});
       for (int k = 0; k < kSsimWindow; ++k) {
         const size_t idx = rowStart + size_t(c + k);
         if (!holes.empty() && holes[idx]) continue;
+        std::array<double, kMoments>& mc = m[sets.empty() ? 0 : sets[idx]];
         const double w = g[size_t(k)], va = a[idx], vb = b[idx];
-        m[0] += w;
-        m[1] += w * va;
-        m[2] += w * vb;
-        m[3] += w * va * va;
-        m[4] += w * vb * vb;
-        m[5] += w * va * vb;
+        mc[0] += w;
+        mc[1] += w * va;
+        mc[2] += w * vb;
+        mc[3] += w * va * va;
+        mc[4] += w * vb * vb;
+        mc[5] += w * va * vb;
       }
-      for (int q = 0; q < kMoments; ++q) at(q, r, c) = m[size_t(q)];
+      for (int cls = 0; cls < classes; ++cls) {
+        for (int q = 0; q < kMoments; ++q) at(cls, q, r, c) = m[size_t(cls)][size_t(q)];
+      }
     }
   }
   for (int y = y0; y < y1; ++y) {
     for (int c = 0; c < cols; ++c) {
       const size_t centre = size_t(y) * size_t(width) + size_t(c + kRadius);
       if (!holes.empty() && holes[centre]) continue;  // a hole has no SSIM
-      std::array<double, kMoments> m{};
-      for (int k = 0; k < kSsimWindow; ++k) {
-        for (int q = 0; q < kMoments; ++q) m[size_t(q)] += g[size_t(k)] * at(q, y - y0 + k, c);
+      for (int cls = 0; cls < classes; ++cls) {
+        std::array<double, kMoments>& mc = m[size_t(cls)];
+        mc = {};
+        for (int k = 0; k < kSsimWindow; ++k) {
+          for (int q = 0; q < kMoments; ++q) mc[size_t(q)] += g[size_t(k)] * at(cls, q, y - y0 + k, c);
+        }
       }
-      auto& s = sums[sets.empty() ? 0 : sets[centre]];
-      s.first += windowSsim(m);
+      std::array<double, kMoments> all = m[0];
+      for (int cls = 1; cls < classes; ++cls) {
+        for (int q = 0; q < kMoments; ++q) all[size_t(q)] += m[size_t(cls)][size_t(q)];
+      }
+      sums[0].first += windowSsim(all);
+      ++sums[0].second;
+      if (sets.empty()) continue;
+      auto& s = sums[size_t(1 + sets[centre])];
+      s.first += windowSsim(m[sets[centre]]);
       ++s.second;
     }
   }
@@ -145,14 +163,23 @@ std::vector<std::pair<double, size_t>> ssimSums(std::span<const double> a,
                      fmt::format("buffers of {}, {}, {}, {} values for a {}x{} image", a.size(),
                                  b.size(), holes.size(), sets.size(), width, height));
   }
-  std::vector<std::pair<double, size_t>> total(size_t(setCount), {0.0, size_t(0)});
+  if (!sets.empty()) {
+    for (uint8_t v : sets) {
+      if (v >= setCount) {
+        throw InputError("", "ssim", fmt::format("set index {} of {} sets", int(v), setCount));
+      }
+    }
+  }
+  const int classes = sets.empty() ? 1 : setCount;
+  std::vector<std::pair<double, size_t>> total(size_t(sets.empty() ? 1 : 1 + setCount),
+                                               {0.0, size_t(0)});
   if (width < kSsimWindow || height < kSsimWindow) return total;
   const int firstRow = kRadius, endRow = height - kRadius;
   const int bands = (endRow - firstRow + kBandRows - 1) / kBandRows;
   std::vector<std::vector<std::pair<double, size_t>>> partials(size_t(bands), total);
   tbb::parallel_for(0, bands, [&](int band) {
     const int y0 = firstRow + band * kBandRows;
-    ssimBand(a, b, width, y0, std::min(endRow, y0 + kBandRows), holes, sets,
+    ssimBand(a, b, width, y0, std::min(endRow, y0 + kBandRows), holes, sets, classes,
              partials[size_t(band)]);
   });
   for (const auto& p : partials) {  // serial, in band order (docs/design.md §8)
@@ -234,19 +261,12 @@ ImageMetrics compareImages(const WarpedImage& candidate, std::span<const float> 
 
   const std::vector<double> ya = clampedLuminance(candidate.pixels, candidate.channels);
   const std::vector<double> yb = clampedLuminance(targetRgb, 3);
-  const auto ssim = ssimSums(ya, yb, width, height, holes, sets, sets.empty() ? 1 : 2);
-  double sumAll = 0;
-  size_t countAll = 0;
+  const auto ssim = ssimSums(ya, yb, width, height, holes, sets, 2);
   for (size_t p = 0; p < ssim.size(); ++p) {
-    sumAll += ssim[p].first;
-    countAll += ssim[p].second;
-    if (sets.empty()) break;
-    ImageSetStats& s = *parts[p + 1];
-    s.ssimPixels = ssim[p].second;
-    s.ssim = s.ssimPixels == 0 ? NAN : ssim[p].first / double(s.ssimPixels);
+    ImageSetStats& set = *parts[p];
+    set.ssimPixels = ssim[p].second;
+    set.ssim = set.ssimPixels == 0 ? NAN : ssim[p].first / double(set.ssimPixels);
   }
-  out.all.ssimPixels = countAll;
-  out.all.ssim = countAll == 0 ? NAN : sumAll / double(countAll);
   return out;
 }
 

@@ -24,6 +24,11 @@
 ///   hole pixels are set to zero and the rest renormalised to unit sum (with no hole this is
 ///   exactly the paper's SSIM); a hole pixel itself has no SSIM. A set's SSIM is the mean over its
 ///   non-hole pixels that have one; NaN when there is none (e.g. an image narrower than 11 px).
+///   Covisible and disoccluded SSIM are weighted by the set: the window of a pixel of the set
+///   keeps only the set's (non-hole) pixels, renormalised like holes, so a window near the
+///   covisible/disoccluded boundary never mixes the two (a warp exact on the covisible pixels
+///   has covisible SSIM 1 whatever it puts in the disoccluded ones). The all-pixels SSIM uses
+///   every non-hole pixel of the window, so it is not a mix of the two split values.
 #include <warpcheck/validate/warps/warp.h>
 
 #include <cmath>
@@ -67,8 +72,10 @@ std::vector<double> clampedLuminance(std::span<const float> rgb, int channels);
 
 /// Sum and count of the SSIM map of luminances `a`, `b` (width × height) over the pixels that
 /// are not holes (`holes` 1 = hole, empty = none) and have a full window inside the image,
-/// split by `sets` (per pixel the index of its set among `setCount`; empty = every pixel in set
-/// 0). Per set: .first = Σ SSIM, .second = count. Deterministic for any thread count.
+/// .first = Σ SSIM, .second = count; [0] over every such pixel with windows of all non-hole
+/// pixels, then, when `sets` is given (per pixel the index of its set among `setCount`), [1 + s]
+/// over set s's pixels with windows of set s's non-hole pixels only (weighted by the set, see
+/// above). Deterministic for any thread count.
 std::vector<std::pair<double, size_t>> ssimSums(std::span<const double> a,
                                                 std::span<const double> b, int width, int height,
                                                 std::span<const uint8_t> holes,

@@ -415,9 +415,9 @@ GateVerdict checkGates(const ValidationResult& result, const std::vector<Gate>& 
     verdict.crossings = result.failed + result.timeout;
     verdict.summary = fmt::format(
         "{} failed and {} timeout of {} pairs (a pair the warp could not do crosses every "
-        "gate); first {:06d}-{:06d} {}: {}",
-        result.failed, result.timeout, result.pairs.size(), first->base, first->target,
-        warpStatusName(first->status), briefMessage(first->message));
+        "gate); first {} {:06d}-{:06d}: {}",
+        result.failed, result.timeout, result.pairs.size(), warpStatusName(first->status),
+        first->base, first->target, briefMessage(first->message));
   } else if (result.ok == 0) {
     verdict.crossed = true;
     verdict.summary = fmt::format(
