@@ -435,5 +435,50 @@ TEST_F(CliImagesTest, ResultsAreIdenticalForOneAndTwoThreads) {
             test::readText(path("t2") + "/results.json"));
 }
 
+TEST_F(CliImagesTest, CovisiblePixelsNoBaseCentreReachesAreCounted) {
+  // A perfect nearest-pixel splat of the base colour, written here independently: every base
+  // pixel centre moved to the target (depth, poses) lands in pixel (floor u, floor v); where
+  // nothing lands is a hole. Its covisible holes are exactly results.json's `unreached`.
+  const DatasetIndex ds = index();
+  const Intrinsics& in = ds.intrinsics;
+  const fs::path cdir = dir_ / "splat";
+  fs::create_directories(cdir);
+  std::vector<size_t> expected;
+  for (const DatasetPair& p : ds.pairs) {
+    const Frame b = frame(ds, p.base);
+    const glm::dmat4 tb = glm::inverse(ds.frames[size_t(p.target)].worldFromCamera) *
+                          ds.frames[size_t(p.base)].worldFromCamera;
+    std::vector<float> rgba(size_t(in.width * in.height * 4), 0.0f);
+    for (int j = 0; j < in.height; ++j) {
+      for (int i = 0; i < in.width; ++i) {
+        const size_t k = size_t(j * in.width + i);
+        const double z = b.depth[k];
+        const glm::dvec3 d((i + 0.5 - in.cx) / in.fx, (j + 0.5 - in.cy) / in.fy, 1.0);
+        const glm::dvec3 q = std::isinf(z) ? glm::dmat3(tb) * d
+                                           : glm::dvec3(tb * glm::dvec4(z * d, 1.0));
+        if (!(q.z > 0)) continue;
+        const double u = in.fx * q.x / q.z + in.cx, v = in.fy * q.y / q.z + in.cy;
+        if (!(u >= 0 && v >= 0 && u < in.width && v < in.height)) continue;
+        const size_t t = size_t(int(v) * in.width + int(u));
+        for (size_t c = 0; c < 3; ++c) rgba[4 * t + c] = b.rgb[3 * k + c];
+        rgba[4 * t + 3] = 1.0f;
+      }
+    }
+    writeFloatImage(cdir / fmt::format("{:06d}-{:06d}.exr", p.base, p.target), in.width,
+                    in.height, 4, rgba);
+  }
+  const std::string out = path("out");
+  ASSERT_EQ(validate("--images '" + cdir.string() + "'", out).exitCode, 0);
+  const nlohmann::json j = nlohmann::json::parse(test::readText(out + "/results.json"));
+  size_t total = 0;
+  for (const auto& pair : j["pairs"]) {
+    const auto& cov = pair["image_sets"]["covisible"];
+    EXPECT_EQ(cov["unreached"].get<size_t>(), cov["holes"].get<size_t>());
+    EXPECT_LT(cov["unreached"].get<size_t>(), cov["pixels"].get<size_t>() / 10);
+    total += cov["unreached"].get<size_t>();
+  }
+  EXPECT_GT(total, 0u);  // the flight over trees leaves sub-pixel gaps
+}
+
 }  // namespace
 }  // namespace warpcheck

@@ -48,6 +48,8 @@ nlohmann::ordered_json imageSetCounts(const ImageMetrics& m) {
                                          {"holes", st.holes},
                                          {"ssim_pixels", st.ssimPixels},
                                          {"mse", jnum(st.mse)}};
+    // The covisible pixels no base pixel centre lands on (docs/validate-your-warp.md).
+    if (s == 1) j["covisible"]["unreached"] = st.unreached;
   }
   return j;
 }

@@ -4,6 +4,7 @@
 #include <warpcheck/validate/warps/covisibility.h>
 
 #include <cmath>
+#include <glm/glm.hpp>
 
 namespace warpcheck {
 
@@ -37,6 +38,31 @@ std::vector<uint8_t> covisibleFromBase(const Scene& scene, const Camera& base, c
   traceSegments(scene, base.position(), directions, kSkyRayNear, tHit);
   for (size_t s = 0; s < sky.size(); ++s) covisible[sky[s]] = std::isinf(tHit[s]);
   return covisible;
+}
+
+std::vector<uint8_t> reachedByBaseCentres(const Camera& base, const Camera& target,
+                                          std::span<const float> baseDepth) {
+  const Intrinsics& in = base.intrinsics;
+  const size_t n = size_t(in.pixelCount());
+  std::vector<uint8_t> reached(size_t(target.intrinsics.pixelCount()));
+  if (baseDepth.size() != n) return reached;
+  const glm::dmat4 targetFromBase = glm::inverse(target.worldFromCamera) * base.worldFromCamera;
+  const glm::dmat3 rotation(targetFromBase);
+  for (size_t k = 0; k < n; ++k) {
+    const double z = baseDepth[k];
+    if (!(z > 0)) continue;
+    const glm::dvec3 d =
+        base.directionAt(double(k % size_t(in.width)) + 0.5, double(k / size_t(in.width)) + 0.5);
+    const glm::dvec3 q = std::isinf(z) ? rotation * d : glm::dvec3(targetFromBase * glm::dvec4(z * d, 1.0));
+    if (!(q.z > 0)) continue;
+    const glm::dvec2 uv = target.project(q);
+    if (!(uv.x >= 0 && uv.y >= 0 && uv.x < target.intrinsics.width &&
+          uv.y < target.intrinsics.height)) {
+      continue;
+    }
+    reached[size_t(uv.y) * size_t(target.intrinsics.width) + size_t(uv.x)] = 1;
+  }
+  return reached;
 }
 
 }  // namespace warpcheck

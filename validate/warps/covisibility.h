@@ -24,6 +24,15 @@ class Scene;
 std::vector<uint8_t> covisibleFromBase(const Scene& scene, const Camera& base, const Camera& target,
                                        std::span<const float> targetDepth);
 
+/// Per target pixel 1 where at least one base pixel centre lands: every base pixel (i, j)'s
+/// centre (i + ½, j + ½) with its depth from `baseDepth` (a surface point; +inf: a direction),
+/// moved rigidly into the target camera and projected, falls inside target pixel (⌊u⌋, ⌊v⌋)
+/// when in front of it; occlusion is not tested (a lower bound on what a splat misses). A
+/// covisible target pixel without one is a sub-pixel gap of the base sampling (foreshortened
+/// crowns and slopes): even a perfect nearest-pixel splat has no colour for it.
+std::vector<uint8_t> reachedByBaseCentres(const Camera& base, const Camera& target,
+                                          std::span<const float> baseDepth);
+
 /// Length of the sky visibility ray: beyond any scene (scenes are at most tens of km wide).
 inline constexpr double kSkyReachM = 1e6;
 /// Its start, as a share of kSkyReachM (1 mm): skips nothing a camera could be inside of.

@@ -53,6 +53,9 @@ struct ImageSetStats {
   size_t pixels = 0;      ///< pixels of the set
   size_t holes = 0;       ///< of which holes
   size_t ssimPixels = 0;  ///< non-hole pixels of the set with a full window inside the image
+  /// Covisible set only: its pixels that no base pixel centre lands on (reachedByBaseCentres,
+  /// covisibility.h); 0 for the other sets.
+  size_t unreached = 0;
 };
 
 /// The pixel sets, in column order.

@@ -130,10 +130,15 @@ PairValidation judgeImagePair(const DatasetIndex& dataset, const Warp& warp, int
                      fmt::format("{}x{} does not match the dataset's {}x{}", image.width,
                                  image.height, target.width, target.height));
   }
+  const Camera baseCamera = datasetCamera(dataset, pair.base);
+  const Camera targetCamera = datasetCamera(dataset, pair.target);
   const std::vector<uint8_t> covisible =
-      covisibleFromBase(scene, datasetCamera(dataset, pair.base),
-                        datasetCamera(dataset, pair.target), target.depth);
+      covisibleFromBase(scene, baseCamera, targetCamera, target.depth);
   out.image = compareImages(image, target.rgb, covisible);
+  const std::vector<uint8_t> reached = reachedByBaseCentres(baseCamera, targetCamera, base.depth);
+  for (size_t k = 0; k < covisible.size(); ++k) {
+    out.image.covisible.unreached += covisible[k] && !reached[k];
+  }
   return out;
 }
 

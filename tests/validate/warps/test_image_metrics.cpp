@@ -183,10 +183,9 @@ TEST(ImageMetrics, AllIsThePixelWeightedMixOfCovisibleAndDisoccluded) {
   const double nc = double(m.covisible.pixels), nd = double(m.disoccluded.pixels);
   EXPECT_NEAR(m.all.mse, (nc * m.covisible.mse + nd * m.disoccluded.mse) / (nc + nd), 1e-15);
   EXPECT_EQ(m.all.ssimPixels, m.covisible.ssimPixels + m.disoccluded.ssimPixels);
+  // SSIM is not a mix: the split windows are weighted by the set (image_metrics.h).
   EXPECT_NEAR(m.all.ssim,
-              (m.covisible.ssim * double(m.covisible.ssimPixels) +
-               m.disoccluded.ssim * double(m.disoccluded.ssimPixels)) /
-                  double(m.all.ssimPixels),
+              meanSsim(clampedLuminance(a.pixels, 3), clampedLuminance(rgbOf(b), 3), 50, 40),
               1e-14);
   // Independent MSE of the covisible set.
   double sq = 0;
@@ -221,6 +220,34 @@ TEST(ImageMetrics, MismatchedSizesAreInputErrors) {
   const WarpedImage a = randomImage(8, 8, 3, 8);
   EXPECT_THROW(compareImages(a, std::vector<float>(3 * 63), {}), InputError);
   EXPECT_THROW(compareImages(a, rgbOf(a), std::vector<uint8_t>(10)), InputError);
+}
+
+TEST(ImageMetrics, SplitSsimWindowsStayInsideTheirSet) {
+  // Exact on the covisible left band, garbage on the disoccluded right one: the covisible SSIM
+  // is 1 (its windows near the boundary see only covisible pixels); before, windows straddling
+  // the boundary gave 0.98.
+  const WarpedImage target = randomImage(50, 40, 3, 6), garbage = randomImage(50, 40, 3, 7);
+  std::vector<uint8_t> covisible(2000);
+  WarpedImage warp = target;
+  for (size_t k = 0; k < covisible.size(); ++k) {
+    covisible[k] = (k % 50) < 30;
+    if (!covisible[k]) {
+      for (size_t c = 0; c < 3; ++c) warp.pixels[3 * k + c] = garbage.pixels[3 * k + c];
+    }
+  }
+  const ImageMetrics m = compareImages(warp, rgbOf(target), covisible);
+  EXPECT_EQ(m.covisible.mse, 0.0);
+  EXPECT_EQ(m.covisible.ssim, 1.0);
+  EXPECT_EQ(m.covisible.ssimPixels, size_t(30 - 5) * size_t(40 - 10));
+  EXPECT_LT(m.disoccluded.ssim, 0.9);
+  EXPECT_LT(m.all.ssim, 1.0);
+  // The disoccluded set's windows likewise see only its own pixels: its SSIM is that of the
+  // set's own pixels, the same whatever the covisible pixels hold.
+  WarpedImage other = warp;
+  for (size_t k = 0; k < covisible.size(); ++k) {
+    if (covisible[k]) other.pixels[3 * k] = 0.0f;
+  }
+  EXPECT_EQ(compareImages(other, rgbOf(target), covisible).disoccluded.ssim, m.disoccluded.ssim);
 }
 
 }  // namespace
