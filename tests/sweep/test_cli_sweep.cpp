@@ -6,6 +6,8 @@
 #include <warpcheck/validate/sweep/sweep_file.h>
 #include <warpcheck/validate/sweep/sweep_runner.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "cli_runner.h"
@@ -203,6 +205,39 @@ TEST_F(CliSweepTest, ReportHasThePlannerFirstAndTheContour) {
   const std::string parse = "python3 -c 'import sys, xml.etree.ElementTree as E; E.parse(sys.argv[1])' '" +
                             path("rep/report/sweep.html") + "'";
   EXPECT_EQ(std::system(parse.c_str()), 0);
+}
+
+TEST_F(CliSweepTest, ReportFitsThePageAt1300And1900Pixels) {
+  // Issue 24 item 6: the per-DOF plots were clipped on the right (a 760 px plot in a 575 px
+  // column) and the "Every job" table made the page scroll sideways.
+  ASSERT_EQ(run("sweep '" + kSweep + "' --out '" + path("fit") + "'").exitCode, 0);
+  const std::string page = path("fit/report/sweep.html");
+  for (const int width : {1300, 1900}) {
+    SCOPED_TRACE(width);
+    // The screenshot: the page loads without console messages (exit 3: no chromium, a failure).
+    const std::string shot = path(fmt::format("shot{}.png", width));
+    const std::string check =
+        fmt::format("sh '{}/tests/validate/report/chromium_check.sh' '{}' '{}' {},1000",
+                    WARPCHECK_SOURCE_DIR, page, shot, width);
+    EXPECT_EQ(std::system(check.c_str()), 0) << check;
+    EXPECT_TRUE(fs::exists(shot));
+    // The layout: no sideways scrolling of the document, every plot inside the window.
+    const std::string out = path(fmt::format("layout{}.txt", width));
+    const std::string measure = fmt::format("sh '{}/tests/validate/report/chromium_layout.sh' '{}' "
+                                            "{} >'{}'",
+                                            WARPCHECK_SOURCE_DIR, page, width, out);
+    ASSERT_EQ(std::system(measure.c_str()), 0) << measure;
+    const std::string line = test::readText(out);
+    int viewport = 0, document = 0, svgs = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "viewport=%d document=%d svgs=%d", &viewport, &document,
+                          &svgs),
+              3)
+        << line;
+    EXPECT_EQ(viewport, width) << line;
+    EXPECT_LE(document, viewport) << line;
+    EXPECT_GE(svgs, 6) << line;  // two DOFs: two line plots and a heatmap each
+    EXPECT_NE(line.find("outside=\n"), std::string::npos) << line;
+  }
 }
 
 }  // namespace

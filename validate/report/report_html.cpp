@@ -12,7 +12,7 @@ body { font-family: "DejaVu Sans", Arial, Helvetica, sans-serif; margin: 20px au
 h1 { font-size: 24px; margin-bottom: 4px; }
 h2 { font-size: 20px; border-bottom: 2px solid #0072B2; padding-bottom: 2px; margin-top: 32px; }
 h3 { font-size: 16px; margin-bottom: 6px; }
-table { border-collapse: collapse; margin: 8px 0 12px 0; font-size: 13px; }
+table { border-collapse: collapse; margin: 8px 0 12px 0; font-size: 13px; display: block; max-width: 100%; overflow-x: auto; }
 th, td { border: 1px solid #bbb; padding: 3px 7px; }
 th { background: #eef3f8; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
@@ -20,7 +20,9 @@ td.paper, th.paper { background: #f6f6f6; color: #444; }
 table.meta td:first-child { font-weight: bold; background: #f6f6f6; }
 .charts, .images { display: flex; flex-wrap: wrap; gap: 14px; align-items: flex-start; }
 figure { margin: 0 0 10px 0; }
-.charts figure { width: 575px; }
+.charts figure { width: 575px; max-width: 100%; }
+.charts figure svg, figure svg { max-width: 100%; height: auto; }
+.charts figure svg { width: 100%; }
 figure.image { width: 360px; }
 figure.image img { width: 100%; height: auto; image-rendering: pixelated; border: 1px solid #999; }
 figure.wheel img { width: 129px; height: 129px; }

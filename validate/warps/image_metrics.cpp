@@ -64,7 +64,7 @@ void ssimBand(std::span<const double> a, std::span<const double> b, int width, i
     return rows[(size_t(cls) * size_t(kMoments) + size_t(moment)) * plane +
                 size_t(r) * size_t(cols) + size_t(c)];
   };
-  std::vector<std::array<double, kMoments>> m(size_t(classes));
+  std::vector<std::array<double, kMoments>> m(static_cast<size_t>(classes));
   for (int r = 0; r < inRows; ++r) {
     const size_t rowStart = size_t(y0 - kRadius + r) * size_t(width);
     for (int c = 0; c < cols; ++c) {
