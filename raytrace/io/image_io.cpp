@@ -101,12 +101,12 @@ ImageFloat readImageFloatUncaught(const std::string& path, int expectedWidth, in
 
 }  // namespace
 
-ImageSizeMismatch::ImageSizeMismatch(const std::string& file, long long width, long long height,
-                                     int expectedWidth, int expectedHeight)
+ImageSizeMismatch::ImageSizeMismatch(const std::string& file, long long fileWidth,
+                                     long long fileHeight, int expectedWidth, int expectedHeight)
     : InputError(file, "size",
-                 fmt::format("{}x{} does not match the dataset's {}x{}", width, height,
+                 fmt::format("{}x{} does not match the dataset's {}x{}", fileWidth, fileHeight,
                              expectedWidth, expectedHeight)),
-      width(width), height(height) {}
+      width(fileWidth), height(fileHeight) {}
 
 ImageFloat readImageFloat(const std::string& path, int expectedWidth, int expectedHeight) {
   LibraryStderr library;  // libpng prints its own line: fold it into the one error line

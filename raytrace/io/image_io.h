@@ -44,8 +44,8 @@ struct ImageFloat {
 /// the header, before any pixel is decoded (a 8192² PNG of zeros costs nothing to refuse).
 class ImageSizeMismatch : public InputError {
  public:
-  ImageSizeMismatch(const std::string& file, long long width, long long height, int expectedWidth,
-                    int expectedHeight);
+  ImageSizeMismatch(const std::string& file, long long fileWidth, long long fileHeight,
+                    int expectedWidth, int expectedHeight);
   long long width, height;
 };
 

@@ -546,5 +546,18 @@ TEST_F(CliValidateTest, ImageModeReportRanksPairsByPsnr) {
   EXPECT_TRUE(j.at("sequences").at(0).at("worst").is_null());  // every PSNR there is +inf
 }
 
+TEST_F(CliValidateTest, CaptionNumbersAreFormattedForPeople) {
+  // Issue 24 item 7: a 3e-6 px error gives the heatmap scale 5 × 10^-6, which the caption
+  // printed as the round-trip "4.9999999999999996e-06".
+  const fs::path cdir = dir_ / "tiny-error";
+  writeOffsetCandidates(cdir, ".exr", 3e-6f, 0.0f);
+  const std::string out = path("captions");
+  ASSERT_EQ(validate("--candidate '" + cdir.string() + "'", out).exitCode, 0);
+  const std::string html = test::readText(out + "/report/index.html");
+  EXPECT_NE(html.find("viridis, 0 to 5e-06 px"), std::string::npos);
+  EXPECT_EQ(html.find("99999"), std::string::npos);
+  EXPECT_EQ(html.find("00000000"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace warpcheck

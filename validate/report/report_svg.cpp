@@ -12,6 +12,7 @@ namespace {
 
 constexpr double kFontSize = 12;
 constexpr double kTitleFontSize = 15;
+constexpr double kTitleLineHeight = 19;
 /// Average advance of a sans-serif glyph at 12 px, for laying out legends without a font
 /// engine; generous so labels never overlap.
 constexpr double kCharWidth = 7.0;
@@ -28,6 +29,20 @@ double textWidth(std::string_view text) {
   size_t points = 0;
   for (unsigned char c : text) points += (c & 0xC0) != 0x80;
   return double(points) * kCharWidth;
+}
+
+/// A bold title centred at x, wrapped at spaces to `maxWidth` (textWidth scaled to the title
+/// size); returns the markup and how many extra lines it took.
+std::pair<std::string, int> titleText(double x, double y, std::string_view title, double maxWidth) {
+  const std::vector<std::string> lines = wrapSvgText(title, maxWidth, kTitleFontSize);
+  std::string out;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    out += fmt::format(
+        "<text x=\"{}\" y=\"{}\" font-size=\"{}\" text-anchor=\"middle\" "
+        "font-weight=\"bold\">{}</text>\n",
+        coord(x), coord(y + double(i) * kTitleLineHeight), kTitleFontSize, escapeXml(lines[i]));
+  }
+  return {out, int(lines.size()) - 1};
 }
 
 std::string text(double x, double y, std::string_view content, std::string_view anchor = "start",
@@ -271,7 +286,9 @@ std::string renderLinePlot(const LinePlot& plot) {
   }
   const double left = 78, right = plot.width - 20.0;
   const int rows = legendRows(legend, right - left);
-  const Frame f{left, right, 36 + rows * kLegendRowHeight + 10, plot.height - 52.0};
+  const auto [title, titleExtra] = titleText(plot.width / 2.0, 22, plot.title, plot.width - 16.0);
+  const double titleShift = titleExtra * kTitleLineHeight;
+  const Frame f{left, right, 36 + titleShift + rows * kLegendRowHeight + 10, plot.height - 52.0};
 
   // Ranges: x exactly spans the data (frames), y is widened to nice ticks and covers the
   // markers and reference lines too.
@@ -303,8 +320,8 @@ std::string renderLinePlot(const LinePlot& plot) {
   const Scale sy{yt.lo, yt.hi, f.bottom, f.top};
 
   std::string out = svgOpen(plot.width, plot.height, plot.title);
-  out += text(plot.width / 2.0, 22, plot.title, "middle", kTitleFontSize, "font-weight=\"bold\"");
-  out += renderLegend(legend, f.left, 32, f.right - f.left).first;
+  out += title;
+  out += renderLegend(legend, f.left, 32 + titleShift, f.right - f.left).first;
   out += axes(f, sx, xt, sy, yt, plot.xLabel, plot.yLabel);
   for (const ReferenceLine& r : plot.references) {
     out += fmt::format("<g class=\"reference\" data-value=\"{}\">\n", r.y);
@@ -415,6 +432,27 @@ std::string renderColourBar(const ColourBar& bar) {
 
 std::string svgDocument(const std::string& svgElement) {
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n" + svgElement + "\n";
+}
+
+std::vector<std::string> wrapSvgText(std::string_view text, double maxWidthPx, double fontSizePx) {
+  const double scale = fontSizePx / kFontSize;
+  std::vector<std::string> lines;
+  std::string current;
+  size_t at = 0;
+  while (at <= text.size()) {
+    const size_t space = std::min(text.find(' ', at), text.size());
+    const std::string word(text.substr(at, space - at));
+    const std::string joined = current.empty() ? word : current + " " + word;
+    if (!current.empty() && textWidth(joined) * scale > maxWidthPx) {
+      lines.push_back(current);
+      current = word;
+    } else {
+      current = joined;
+    }
+    at = space + 1;
+  }
+  if (!current.empty() || lines.empty()) lines.push_back(current);
+  return lines;
 }
 
 }  // namespace warpcheck::svg

@@ -35,6 +35,11 @@ inline constexpr const char* kReddishPurple = "#CC79A7";
 /// Escapes &, <, >, " and ' for XML text and attribute values.
 std::string escapeXml(std::string_view text);
 
+/// `text` split at spaces into lines no wider than `maxWidthPx` at `fontSizePx` (the layout's
+/// generous glyph-width estimate; a single word wider than that stays whole): SVG text does
+/// not wrap by itself, and a title wider than its plot is cut at the plot's edge.
+std::vector<std::string> wrapSvgText(std::string_view text, double maxWidthPx, double fontSizePx);
+
 /// Axis ticks at 1, 2 or 5 × 10^k covering [lo, hi]: `lo`/`hi` are widened to multiples of the
 /// step (the axis range), `values` are the tick positions.
 struct Ticks {

@@ -200,9 +200,15 @@ std::string heatColour(double v, double maxValue) {
 /// Total max error over speed (columns) × open-loop interval (rows), each cell labelled; the
 /// threshold contour is drawn on the cell edges between a cell under it and one over it.
 std::string heatMap(const Group& g, double threshold) {
-  const int cell = 64, left = 120, top = 46, cols = int(g.speeds.size()),
-            rowsN = int(g.intervals.size());
-  const int width = left + cols * cell + 20, height = top + rowsN * cell + 50;
+  const int cell = 64, left = 120, cols = int(g.speeds.size()), rowsN = int(g.intervals.size());
+  const int width = left + cols * cell + 20;
+  // The title wraps to the map's width (SVG text does not): a long one would be cut.
+  const std::vector<std::string> title = svg::wrapSvgText(
+      fmt::format("{} {}: total max error (px), speed × refresh interval; thick line: {} px "
+                  "contour",
+                  g.dof, g.settings, shortText(threshold)),
+      width - 16, 13);
+  const int top = 46 + 17 * (int(title.size()) - 1), height = top + rowsN * cell + 50;
   std::vector<std::vector<double>> v(size_t(rowsN), std::vector<double>(size_t(cols), NAN));
   double maxValue = threshold * 2;
   for (int r = 0; r < rowsN; ++r)
@@ -213,9 +219,10 @@ std::string heatMap(const Group& g, double threshold) {
       "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"heatmap\" width=\"{}\" height=\"{}\" "
       "viewBox=\"0 0 {} {}\" font-family=\"DejaVu Sans, Arial, sans-serif\" font-size=\"11\">\n",
       width, height, width, height);
-  s += fmt::format("<text x=\"{}\" y=\"18\" font-size=\"13\" font-weight=\"bold\">{} {}: total max "
-                   "error (px), speed × refresh interval; thick line: {} px contour</text>\n",
-                   8, esc(g.dof), esc(g.settings), shortText(threshold));
+  for (size_t i = 0; i < title.size(); ++i) {
+    s += fmt::format("<text x=\"8\" y=\"{}\" font-size=\"13\" font-weight=\"bold\">{}</text>\n",
+                     18 + 17 * int(i), esc(title[i]));
+  }
   for (int r = 0; r < rowsN; ++r) {
     s += fmt::format("<text x=\"{}\" y=\"{}\" text-anchor=\"end\">N = {}</text>\n", left - 6,
                      top + r * cell + cell / 2 + 4, g.intervals[size_t(r)]);
