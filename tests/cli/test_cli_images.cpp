@@ -124,7 +124,7 @@ class CliImagesTest : public test::ScratchDirTest {
       DatasetOptions options;
       options.refresh = 3;
       options.models = {"gt"};
-      // The absolute scene path is recorded, so validate finds the scene from any directory.
+      // The dataset holds its own copy of the scene, so validate finds it from any directory.
       exportDataset(*scene_, path, options, (*root_ / name).string(),
                     (*root_ / "scene.json").string(), pathFile);
     }

@@ -210,7 +210,10 @@ TEST_F(DatasetTest, IndexHoldsIntrinsicsConventionsProvenanceAndFrames) {
   EXPECT_EQ(ji.at("cx").get<double>(), 32.0);
   EXPECT_EQ(ji.at("cy").get<double>(), 24.0);
   EXPECT_EQ(j.at("scene").at("name"), "tiny-hills");
-  EXPECT_EQ(j.at("scene").at("file"), *sceneFile_);
+  // The dataset's own copy of the scene (no file referenced: a procedural terrain).
+  EXPECT_EQ(j.at("scene").at("file"), "scene/scene.json");
+  EXPECT_EQ(nlohmann::json::parse(readText(fs::path(datasetDir()) / "scene/scene.json")),
+            nlohmann::json::parse(readText(*sceneFile_)));
   EXPECT_EQ(j.at("scene").at("seed").get<uint64_t>(), scene_->seed());
   EXPECT_EQ(j.at("path").at("file"), *pathFile_);
   EXPECT_EQ(j.at("path").at("name"), "tiny-flight");
@@ -264,7 +267,8 @@ TEST_F(DatasetTest, PairsAreTheOpenLoopListWithMotionFromThePoses) {
 }
 
 TEST_F(DatasetTest, EveryReferencedFileExistsAndNoTemporaryIsLeft) {
-  std::set<std::string> referenced{"dataset.json"};
+  std::set<std::string> referenced{"dataset.json",
+                                   json().at("scene").at("file").get<std::string>()};
   for (const nlohmann::json& f : json().at("frames")) referenced.insert(f.at("image"));
   for (const nlohmann::json& p : json().at("pairs")) {
     for (const char* key : {"flow", "flo", "kitti"}) referenced.insert(p.at(key));
