@@ -32,7 +32,7 @@ constexpr const char* kHeightmapScene =
     R"({"name": "hm", "terrain": {"type": "heightmap", "file": "maps/hm.png", "cell_m": 4,
         "height_offset_m": 10, "height_scale_m": 0.001}})";
 constexpr const char* kPath = R"({
-  "name": "over-hm", "fps": 30, "frames": 4,
+  "name": "over-hm", "fps": 30, "frames": 6,
   "camera": {"width": 32, "height": 24, "hfov_deg": 60},
   "start": {"position_m": [64, 64], "altitude_agl_m": 60, "heading_deg": 30,
             "pitch_deg": -50, "roll_deg": 0},

@@ -500,6 +500,13 @@ TEST_F(CliValidateAdaptersTest, AGateIsCrossedByAProgramThatFailsEveryPair) {
   r = validate("--command 'sleep 5' --timeout-s 0.2 --fail-below noc_density=0", path("slow"));
   EXPECT_EQ(r.exitCode, 1) << r.err;
   EXPECT_NE(r.err.find("0 failed and 5 timeout of 5 pairs"), std::string::npos) << r.err;
+  // Per base frame, timeouts are counted apart from failures (docs/validate-your-warp.md).
+  const nlohmann::json slow = nlohmann::json::parse(test::readText(path("slow/results.json")));
+  ASSERT_EQ(slow["sequences"].size(), 2u);
+  EXPECT_EQ(slow["sequences"][0]["timeout"], 3);
+  EXPECT_EQ(slow["sequences"][0]["failed"], 0);
+  EXPECT_EQ(slow["sequences"][1]["timeout"], 2);
+  EXPECT_TRUE(slow["sequences"][0]["all_mean_px_max"].is_null());
 }
 
 TEST_F(CliValidateAdaptersTest, AGateWithNoJudgedPairIsNotAPass) {

@@ -21,8 +21,7 @@ table.meta td:first-child { font-weight: bold; background: #f6f6f6; }
 .charts, .images { display: flex; flex-wrap: wrap; gap: 14px; align-items: flex-start; }
 figure { margin: 0 0 10px 0; }
 .charts figure { width: 575px; max-width: 100%; }
-.charts figure svg, figure svg { max-width: 100%; height: auto; }
-.charts figure svg { width: 100%; }
+figure svg { max-width: 100%; height: auto; }
 figure.image { width: 360px; }
 figure.image img { width: 100%; height: auto; image-rendering: pixelated; border: 1px solid #999; }
 figure.wheel img { width: 129px; height: 129px; }

@@ -1,12 +1,13 @@
 #!/bin/sh
 # Measures a report page's layout in a real headless Chromium at a window width (issue 24
 # item 6): whether the document is wider than the window (it would scroll sideways) and which
-# inline <svg> plots stick out of the window.
+# inline <svg> plots stick out of the window or of their own box (a figure column clips them).
 #
 #   chromium_layout.sh PAGE_HTML WIDTH
 #
 # Prints one line: `viewport=W document=D svgs=N outside=I:L..R,...` (D = the document's
-# scrollWidth; each plot I whose bounding box leaves [0, W], with its left and right edges).
+# scrollWidth; each plot I whose bounding box leaves [0, W] or its parent's box, with its left
+# and right edges).
 # The report has no script, so the measuring one goes into a copy beside the page (same
 # directory: the relative images load as they do for the page). Exit 1 when the browser fails
 # or prints nothing, 3 when there is no Chromium (callers treat that as a failure).
@@ -36,8 +37,9 @@ trap 'rm -rf "$profile" "$copy"' EXIT
 <script>
 const w = window.innerWidth, d = document.documentElement.scrollWidth, bad = [];
 const svgs = document.querySelectorAll("svg");
-svgs.forEach((s, i) => { const r = s.getBoundingClientRect();
-  if (r.left < -0.5 || r.right > w + 0.5) bad.push(i + ":" + r.left.toFixed(1) + ".." + r.right.toFixed(1)); });
+svgs.forEach((s, i) => { const r = s.getBoundingClientRect(), c = s.parentElement.getBoundingClientRect();
+  if (r.left < -0.5 || r.right > w + 0.5 || r.right > c.right + 0.5)
+    bad.push(i + ":" + r.left.toFixed(1) + ".." + r.right.toFixed(1)); });
 const p = document.createElement("pre"); p.id = "wc-layout";
 p.textContent = "viewport=" + w + " document=" + d + " svgs=" + svgs.length + " outside=" + bad.join(",");
 document.body.appendChild(p);
