@@ -339,7 +339,7 @@ std::string renderLinePlot(const LinePlot& plot) {
           "<polygon class=\"{}\" data-frame=\"{}\" points=\"{}\" fill=\"{}\" stroke=\"#000000\" "
           "stroke-width=\"0.6\"><title>{} at {} {}</title></polygon>\n",
           escapeXml(m.cssClass), m.x[i], starPoints(sx(m.x[i]), sy(y), 6.5), m.colour,
-          escapeXml(m.label), escapeXml(m.xName), m.x[i]);
+          escapeXml(m.label), escapeXml(m.xName), fmt::format("{:.4g}", m.x[i]));
     }
   }
   out += "</svg>";
