@@ -25,6 +25,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -544,6 +545,22 @@ TEST_F(CliValidateTest, ImageModeReportRanksPairsByPsnr) {
   EXPECT_EQ(seq.at("worst_target"), 5);
   EXPECT_EQ(seq.at("worst").get<double>(), psnr);
   EXPECT_TRUE(j.at("sequences").at(0).at("worst").is_null());  // every PSNR there is +inf
+}
+
+TEST_F(CliValidateTest, CaptionNumbersAreFormattedForPeople) {
+  // Issue 24 item 7: a 3e-6 px error gives the heatmap scale 5 × 10^-6, which the caption
+  // printed as the round-trip "4.9999999999999996e-06".
+  const fs::path cdir = dir_ / "tiny-error";
+  writeOffsetCandidates(cdir, ".exr", 3e-6f, 0.0f);
+  const std::string out = path("captions");
+  ASSERT_EQ(validate("--candidate '" + cdir.string() + "'", out).exitCode, 0);
+  const std::string html = test::readText(out + "/report/index.html");
+  EXPECT_NE(html.find("viridis, 0 to 5e-06 px"), std::string::npos);
+  // What a person reads (text, captions, tooltips: not the attributes' machine data) holds no
+  // round-trip digits such as the points' "|Ωy| = 3.999999999999997".
+  const std::string text = std::regex_replace(html, std::regex("=\"[^\"]*\""), "=\"\"");
+  EXPECT_EQ(text.find("99999"), std::string::npos);
+  EXPECT_EQ(text.find("000000000"), std::string::npos);
 }
 
 }  // namespace

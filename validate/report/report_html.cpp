@@ -12,7 +12,7 @@ body { font-family: "DejaVu Sans", Arial, Helvetica, sans-serif; margin: 20px au
 h1 { font-size: 24px; margin-bottom: 4px; }
 h2 { font-size: 20px; border-bottom: 2px solid #0072B2; padding-bottom: 2px; margin-top: 32px; }
 h3 { font-size: 16px; margin-bottom: 6px; }
-table { border-collapse: collapse; margin: 8px 0 12px 0; font-size: 13px; }
+table { border-collapse: collapse; margin: 8px 0 12px 0; font-size: 13px; display: block; max-width: 100%; overflow-x: auto; }
 th, td { border: 1px solid #bbb; padding: 3px 7px; }
 th { background: #eef3f8; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
@@ -20,7 +20,8 @@ td.paper, th.paper { background: #f6f6f6; color: #444; }
 table.meta td:first-child { font-weight: bold; background: #f6f6f6; }
 .charts, .images { display: flex; flex-wrap: wrap; gap: 14px; align-items: flex-start; }
 figure { margin: 0 0 10px 0; }
-.charts figure { width: 575px; }
+.charts figure { width: 575px; max-width: 100%; }
+figure svg { max-width: 100%; height: auto; }
 figure.image { width: 360px; }
 figure.image img { width: 100%; height: auto; image-rendering: pixelated; border: 1px solid #999; }
 figure.wheel img { width: 129px; height: 129px; }
@@ -135,7 +136,7 @@ std::string worstFrameHtml(const SequenceOutput& o) {
                     "pixels (viridis, 0 to {} px{}). Grey: outside the all set (sky, behind the "
                     "camera); black: no estimate. Over the {} pixels of the all set: mean {} px "
                     "(results.json total_all_mean_px of this frame: {} px), p99 {} px, max {} px.",
-                    shortText(o.error.scaleMaxPx),
+                    readableText(o.error.scaleMaxPx),
                     o.error.clipped ? "; larger errors show in the top colour" : "", o.error.pixels,
                     pixelText(o.error.meanPx), pixelText(o.resultsTotalMeanPx),
                     pixelText(o.error.p99Px), pixelText(o.error.maxPx)),
@@ -176,7 +177,7 @@ std::string worstFrameHtml(const SequenceOutput& o) {
       h += imageFigure(o.holesPng, "hole mask", w, ht,
                        fmt::format("Hole mask of the splat: white where nothing landed "
                                    "({:.2f} % of the frame; results.json hole_frac: {}).",
-                                   o.imageHoleFrac * 100, shortText(o.resultsHoleFrac)));
+                                   o.imageHoleFrac * 100, readableText(o.resultsHoleFrac)));
     }
     h += "</div>\n";
   }

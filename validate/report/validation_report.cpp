@@ -157,8 +157,8 @@ std::optional<svg::LinePlot> dofPlot(const ValidationResult& r, int dof) {
 std::string verdictHtml(const ValidationResult& r, const std::vector<Gate>& gates,
                         const GateVerdict& verdict) {
   std::string h = fmt::format(
-      "<p class=\"facts\">{} pairs: {} ok, {} missing, {} failed.</p>\n", r.pairs.size(), r.ok,
-      r.missing, r.failed);
+      "<p class=\"facts\">{} pairs: {} ok, {} missing, {} failed, {} timeout.</p>\n",
+      r.pairs.size(), r.ok, r.missing, r.failed, r.timeout);
   if (gates.empty()) return h + "<p class=\"facts\">No --fail-above/--fail-below bounds.</p>\n";
   h += "<table class=\"gates\"><tr><th>bound</th><th>pairs crossing it</th></tr>\n";
   for (const Gate& g : gates) {
@@ -258,15 +258,15 @@ std::string sequencesTable(const ValidationResult& r) {
   const std::string stat = headlineStat(r.product).name;
   std::string h = fmt::format(
       "<table class=\"sequences\"><tr><th>base frame</th><th>pairs</th><th>ok</th>"
-      "<th>missing</th><th>failed</th><th>{0}, mean</th><th>{0}, worst</th>"
+      "<th>missing</th><th>failed</th><th>timeout</th><th>{0}, mean</th><th>{0}, worst</th>"
       "<th>worst target</th></tr>\n",
       esc(stat));
   for (const SequenceSummary& s : sequenceSummaries(r)) {
     h += fmt::format(
         "<tr><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
         "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
-        "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
-        s.base, s.pairs, s.ok, s.missing, s.failed, fixedText(s.mean, 4), fixedText(s.worst, 4),
+        "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>\n",
+        s.base, s.pairs, s.ok, s.missing, s.failed, s.timeout, fixedText(s.mean, 4), fixedText(s.worst, 4),
         s.worstTarget < 0 ? "n/a" : std::to_string(s.worstTarget));
   }
   return h + "</table>\n";
@@ -347,7 +347,7 @@ std::string worstPairHtml(const ValidationResult& r, bool images) {
                   "px{}). Grey: outside the all set (sky, behind the camera); black: no "
                   "estimate. Over the {} pixels of the all set with an estimate: mean {} px, "
                   "p99 {} px, max {} px.",
-                  shortText(stats.scaleMaxPx),
+                  readableText(stats.scaleMaxPx),
                   stats.clipped ? "; larger errors show in the top colour" : "", stats.pixels,
                   pixelText(stats.meanPx), pixelText(stats.p99Px), pixelText(stats.maxPx)),
       "<br/>" + bar);

@@ -48,6 +48,8 @@ nlohmann::ordered_json imageSetCounts(const ImageMetrics& m) {
                                          {"holes", st.holes},
                                          {"ssim_pixels", st.ssimPixels},
                                          {"mse", jnum(st.mse)}};
+    // The covisible pixels no base pixel centre lands on (docs/validate-your-warp.md).
+    if (s == 1) j["covisible"]["unreached"] = st.unreached;
   }
   return j;
 }
@@ -135,12 +137,16 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
                          {"ok", seq.ok},
                          {"missing", seq.missing},
                          {"failed", seq.failed},
+                         {"timeout", seq.timeout},
                          {"stat", headline.name},
                          {"mean", jnum(seq.mean)},
                          {"worst", jnum(seq.worst)},
                          {"worst_target", seq.worstTarget < 0
                                               ? nlohmann::ordered_json()
                                               : nlohmann::ordered_json(seq.worstTarget)}});
+    if (result.product == WarpProduct::kFlow) {
+      sequences.back()["all_mean_px_max"] = jnum(seq.allMeanMax);
+    }
   }
   j["sequences"] = std::move(sequences);
 
