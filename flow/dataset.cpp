@@ -329,7 +329,9 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   index["frames"] = std::move(frameRecords);
   index["pairs"] = std::move(pairRecords);
   // Last, so its presence means every file it names is complete (docs/design.md §8).
-  writeFileAtomically(outDir + "/" + kIndexFile, index.dump(2) + "\n");
+  // A scene or path file name that is not UTF-8 is written with U+FFFD rather than failing.
+  writeFileAtomically(outDir + "/" + kIndexFile,
+                      index.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   staged.commit();
 }
 

@@ -15,14 +15,16 @@ warpcheck_library(validate HEADER_DIR validate
     experiment/experiment.h experiment/experiment_runner.h experiment/frame_depth_store.h
     experiment/gain.h experiment/phase_profile.h experiment/refresh_predictor.h
     experiment/run_metadata.h experiment/sequence.h
-    warps/covisibility.h warps/image_metrics.h warps/image_warp.h warps/plugin_warp.h
+    warps/covisibility.h warps/image_metrics.h warps/image_warp.h warps/isolated_plugin_warp.h
+    warps/plugin_warp.h
     warps/subprocess_warp.h warps/validation.h warps/warp.h warps/warp_plugin.h
   SOURCES
     ${WARPCHECK_METRICS_SOURCES}
     experiment/experiment.cpp experiment/experiment_runner.cpp experiment/frame_depth_store.cpp
     experiment/gain.cpp experiment/phase_profile.cpp experiment/refresh_predictor.cpp
     experiment/run_metadata.cpp experiment/sequence.cpp
-    warps/covisibility.cpp warps/image_metrics.cpp warps/image_warp.cpp warps/plugin_warp.cpp
+    warps/covisibility.cpp warps/image_metrics.cpp warps/image_warp.cpp
+    warps/isolated_plugin_warp.cpp warps/plugin_warp.cpp
     warps/subprocess_warp.cpp warps/validation.cpp warps/warp.cpp
   PUBLIC warpcheck::flow
   PRIVATE OpenImageIO::OpenImageIO ${CMAKE_DL_LIBS})

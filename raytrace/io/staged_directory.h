@@ -11,11 +11,27 @@
 /// NAME_MAX for any final name), so the next run into the same directory finds what a killed
 /// run left: it restores an old run that was renamed away but never replaced, and removes
 /// stale staging and old directories.
+///
+/// One run at a time per final directory: the constructor takes an exclusive flock(2) on a
+/// lock file beside it (`.wc-lock-<hash>`, holding the owner's pid), before it recovers or
+/// removes anything, and the destructor removes the file and releases the lock. A second run
+/// into the same directory fails at once (RuntimeFailure, exit 3: "is in use by another
+/// warpcheck (pid N)") or, with LockWait::kWait, waits for the first (issue 25 item 14). The
+/// kernel releases the lock of a killed run, so a stale lock file never blocks anyone. On
+/// SIGINT, SIGTERM or SIGHUP the staging directory and the lock file are removed
+/// (raytrace/io/termination.h).
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include <warpcheck/raytrace/io/termination.h>
+
 namespace warpcheck {
+
+/// What a run does when another holds the lock of its final directory.
+enum class LockWait { kFail, kWait };
 
 class StagedDirectory {
  public:
@@ -24,10 +40,11 @@ class StagedDirectory {
   /// `ownedNames` are the entries a run writes into the directory; an existing `finalDir`
   /// holding anything else is refused (InputError), so a mistyped --out never replaces a
   /// directory of other files. Hidden temporaries of this project (`.wc-*`) are always allowed.
-  StagedDirectory(std::string finalDir, std::string where, std::vector<std::string> ownedNames);
+  StagedDirectory(std::string finalDir, std::string where, std::vector<std::string> ownedNames,
+                  LockWait wait = LockWait::kFail);
   StagedDirectory(const StagedDirectory&) = delete;
   StagedDirectory& operator=(const StagedDirectory&) = delete;
-  /// Removes the staging directory unless commit() succeeded.
+  /// Removes the staging directory unless commit() succeeded, then releases the lock.
   ~StagedDirectory();
 
   /// Where to write the run's files.
@@ -38,11 +55,24 @@ class StagedDirectory {
   void commit();
 
  private:
-  std::string final_, staging_, old_;
+  void recoverAndCheck(const std::string& finalDir, const std::string& where,
+                       const std::vector<std::string>& ownedNames);
+  void releaseLock();
+
+  std::string final_, staging_, old_, lock_;
+  int lockFd_ = -1;
   bool committed_ = false;
+  /// The staging directory and the lock file go on SIGINT/SIGTERM/SIGHUP too (termination.h).
+  std::unique_ptr<RemoveOnTermination> removeStaging_, removeLock_;
 };
 
 /// The fixed side names of `finalDir`: {staging, old}, in the same parent directory.
 std::pair<std::string, std::string> stagedSideNames(const std::string& finalDir);
+/// The one rule for an output directory that is a symbolic link (dangling or not): refused,
+/// since the directory is replaced as a whole (a link would be replaced by a directory, or its
+/// target left stale). The `what` part of the message.
+std::string symlinkProblem(const std::filesystem::path& link);
+/// The lock file of `finalDir`, in the same parent directory.
+std::string stagedLockName(const std::string& finalDir);
 
 }  // namespace warpcheck

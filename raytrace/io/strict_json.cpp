@@ -263,7 +263,15 @@ bool JsonObject::boolean(std::string_view key, bool fallback) {
 std::string JsonObject::string(std::string_view key) {
   const nlohmann::json& v = at(key);
   if (!v.is_string()) fail(key, fmt::format("expected a string, got {}", shortDump(v)));
-  return v.get<std::string>();
+  std::string text = v.get<std::string>();
+  // Every string key ends up as a name or a path, where a NUL would silently cut the text
+  // (open() stops there): refused (issue 25 item 20).
+  if (const size_t nul = text.find('\0'); nul != std::string::npos) {
+    fail(key, fmt::format("holds a NUL character (\\u0000) at position {}; names and paths "
+                          "cannot",
+                          nul));
+  }
+  return text;
 }
 
 std::string JsonObject::string(std::string_view key, std::string fallback) {

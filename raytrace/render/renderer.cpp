@@ -343,12 +343,18 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is
   // bit-identical for any thread count and any scheduling.
+  std::atomic<bool> stop{false};
   tbb::parallel_for(tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1),
                     [&](const tbb::blocked_range2d<int>& r) {
-                      for (int ty = r.rows().begin(); ty != r.rows().end(); ++ty)
-                        for (int tx = r.cols().begin(); tx != r.cols().end(); ++tx)
+                      for (int ty = r.rows().begin(); ty != r.rows().end(); ++ty) {
+                        for (int tx = r.cols().begin(); tx != r.cols().end(); ++tx) {
+                          if (stop.load(std::memory_order_relaxed)) return;
                           tiles.renderTile(tx, ty);
+                          if (options.interrupted && options.interrupted()) stop = true;
+                        }
+                      }
                     });
+  if (stop) throw RenderInterrupted();
   frame.fallback = fallback.load();
 }
 

@@ -3,7 +3,9 @@
 /// TBB tiles, FTZ/DAZ on every worker thread. Deterministic: every pixel is independent, so
 /// the output is bit-identical for any thread count.
 #include <glm/glm.hpp>
+#include <functional>
 #include <span>
+#include <stdexcept>
 
 #include <warpcheck/raytrace/render/camera.h>
 #include <warpcheck/raytrace/scene/exact_fallback.h>
@@ -16,6 +18,16 @@ class Scene;
 struct RenderOptions {
   bool depthOnly = false;  ///< depth and geomId only: no shading, normals or shadow rays
   bool shadows = true;     ///< trace shadow rays towards the sun for shading
+  /// Asked after each tile, on the thread that rendered it (a host's Ctrl-C check: Python's
+  /// PyErr_CheckSignals on its main thread); once it returns true the remaining tiles are
+  /// skipped and render throws RenderInterrupted. Empty: never.
+  std::function<bool()> interrupted;
+};
+
+/// Thrown by render/renderInto when RenderOptions::interrupted asked to stop.
+class RenderInterrupted : public std::runtime_error {
+ public:
+  RenderInterrupted() : std::runtime_error("render interrupted") {}
 };
 
 /// Watertight terrain: a ray Embree reports as a miss, or as a hit at a non-finite distance,

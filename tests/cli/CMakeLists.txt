@@ -11,3 +11,8 @@ target_compile_definitions(test_cli_validate_adapters PRIVATE
   WARPCHECK_MISSING_WARP_PLUGIN="$<TARGET_FILE:warpcheck_plugin_missing_warp>")
 add_dependencies(test_cli_validate_adapters warpcheck_example_plugin warpcheck_plugin_bad_abi
                  warpcheck_plugin_missing_warp)
+warpcheck_test(test_cli_hostile_warps warpcheck::report test_cli_hostile_warps.cpp)
+target_compile_definitions(test_cli_hostile_warps PRIVATE
+  WARPCHECK_HOSTILE_PLUGIN="$<TARGET_FILE:warpcheck_plugin_hostile>"
+  WARPCHECK_EXAMPLE_PLUGIN="$<TARGET_FILE:warpcheck_example_plugin>")
+add_dependencies(test_cli_hostile_warps warpcheck_plugin_hostile warpcheck_example_plugin)

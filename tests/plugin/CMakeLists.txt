@@ -18,6 +18,11 @@ foreach(variant bad_abi missing_warp)
   set_target_properties(warpcheck_plugin_${variant} PROPERTIES CXX_VISIBILITY_PRESET hidden)
 endforeach()
 
+# A plugin breaking the ABI's rules on purpose (issue 25): --plugin-config picks how.
+add_library(warpcheck_plugin_hostile MODULE hostile_plugin.cpp)
+target_link_libraries(warpcheck_plugin_hostile PRIVATE warpcheck::warp_plugin)
+set_target_properties(warpcheck_plugin_hostile PROPERTIES CXX_VISIBILITY_PRESET hidden)
+
 # The installed package: stage, configure and build the example plugin out of tree, make a
 # tiny dataset and validate the plugin on it (the depth-image warp of a static scene is exact
 # up to float rounding: far below 1e-3 px).

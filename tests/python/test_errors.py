@@ -111,3 +111,48 @@ def test_threads_argument_is_checked(cameras):
         warpcheck.ground_truth(depth_of(base), base, target, threads=-1)
     with pytest.raises(warpcheck.InputError, match="threads"):
         warpcheck.set_threads(-3)
+
+
+@pytest.mark.parametrize("value, shown", [(256, "256"), (257, "257"), (-1, "-1"), (5, "5")])
+def test_mask_values_are_checked_before_the_conversion_to_uint8(value, shown):
+    # Issue 25 item 18: an int16 mask of 256 wrapped to 0 (visible) and was accepted; -1 was
+    # reported as 255.
+    gt = np.zeros((4, 5, 2), np.float32)
+    depth = np.full((4, 5), 10.0, np.float32)
+    mask = np.zeros((4, 5), np.int16)
+    mask[2, 3] = value
+    with pytest.raises(warpcheck.InputError,
+                       match=rf"mask: value {shown} at row 2, column 3 is not a mask value 0\.\.4"):
+        warpcheck.compare(gt, mask, gt, depth)
+    mask[2, 3] = 4
+    assert "all_mean_px" in warpcheck.compare(gt, mask, gt, depth)
+
+
+def test_ctrl_c_stops_a_long_render_between_tiles(scene, cameras):
+    # Issue 25 item 19: SIGINT raised KeyboardInterrupt only when render() returned. A render 25
+    # times the size of a timed one is interrupted 0.2 s in: it must stop long before it would
+    # end (a few small-render times), with KeyboardInterrupt.
+    import os
+    import signal
+    import threading
+    import time
+
+    base, _ = cameras
+    pose = base.world_from_camera
+
+    def camera(side):
+        return warpcheck.Camera(side, side, hfov_deg=60, world_from_camera=pose)
+
+    start = time.monotonic()
+    warpcheck.render(scene, camera(1000), depth_only=True, threads=1)
+    small = time.monotonic() - start
+    timer = threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            warpcheck.render(scene, camera(5000), depth_only=True, threads=1)
+    finally:
+        timer.cancel()
+    elapsed = time.monotonic() - start
+    assert elapsed < 0.2 + 0.5 + 3 * small, (elapsed, small)

@@ -88,3 +88,37 @@ def test_results_do_not_depend_on_threads(dataset):
         for key in a:
             assert a[key] == b[key] or (isinstance(a[key], float) and math.isnan(a[key])
                                         and math.isnan(b[key])), key
+
+
+def test_an_exception_message_with_a_surrogate_fails_its_pair_only(dataset, tmp_path):
+    # Issue 25 item 4: os.fsdecode of a Latin-1 file name holds a lone surrogate; converting the
+    # message to UTF-8 raised UnicodeEncodeError out of validate().
+    import os
+
+    def latin1(pair):
+        if pair.target == 2:
+            raise FileNotFoundError(os.fsdecode(b"caf\xe9.flo"))
+        return pair.gt_flow
+
+    out = tmp_path / "v"
+    rows = rows_of(warpcheck.validate(dataset, latin1, out=out, report=False))
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok", "ok", "ok"]
+    assert rows[1]["message"] == "caf\\udce9.flo"
+    assert "caf\\\\udce9.flo" in (out / "results.json").read_text(encoding="utf-8")
+
+
+def test_an_out_of_foreign_files_is_refused_before_fn_is_called(dataset, tmp_path):
+    # Issue 25 item 17: fn ran on every pair, then validate raised.
+    out = tmp_path / "thesis"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    calls = []
+
+    def fn(pair):
+        calls.append(pair.target)
+        return pair.gt_flow
+
+    with pytest.raises(warpcheck.InputError, match="thesis.tex"):
+        warpcheck.validate(dataset, fn, out=out)
+    assert calls == []
+    assert sorted(p.name for p in out.iterdir()) == ["thesis.tex"]

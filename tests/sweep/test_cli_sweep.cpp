@@ -148,6 +148,11 @@ TEST_F(CliSweepTest, BadSweepFileExitsTwoWithFileAndPath) {
   EXPECT_NE(r.err.find("/axes/speed/0"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "o"));
   EXPECT_EQ(run("sweep '" + kSweep + "' --shard 5/4 --list").exitCode, 2);
+  // Issue 25 item 15: an empty --shard is a bad shard, not the whole sweep.
+  const auto empty = run("sweep '" + kSweep + "' --shard '' --list");
+  EXPECT_EQ(empty.exitCode, 2) << empty.out;
+  EXPECT_NE(empty.err.find("--shard: \"\" is not a shard i/N"), std::string::npos) << empty.err;
+  EXPECT_EQ(empty.out, "");
 }
 
 TEST_F(CliSweepTest, AFailedJobIsAResultListedWithItsError) {

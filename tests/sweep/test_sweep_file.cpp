@@ -123,6 +123,25 @@ TEST_F(SweepFileTest, ExtraCombinationsFollowTheGrid) {
   EXPECT_EQ(s.jobs[1].where, "/extra/0");
 }
 
+// Issue 25 item 15: the job cap applies to the grid and its extras together (a grid at the
+// cap plus one extra was accepted: 100 001 jobs, 850 MB), checked before any job is made.
+TEST_F(SweepFileTest, TheJobCapCountsTheExtrasToo) {
+  std::string refresh, hfov;
+  for (int i = 1; i <= 1000; ++i) refresh += (i > 1 ? ", " : "") + std::to_string(i);
+  for (int i = 1; i <= 100; ++i) hfov += (i > 1 ? ", " : "") + std::to_string(i);
+  const std::string text = R"({"axes": {"dof": ["Tz"], "refresh": [)" + refresh +
+                           R"(], "hfov_deg": [)" + hfov + R"(]}, "extra": [{"dof": "Rz"}]})";
+  try {
+    parse(text);
+    FAIL() << "a grid at the cap plus one extra was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/extra: 1 extra combinations with the grid's 100000 "
+                                         "jobs make 100001, above the cap of 100000 jobs"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 struct BadSweep {
   const char* text;
   const char* where;
@@ -234,7 +253,17 @@ TEST(SweepShard, SlurmArrayVariablesGiveTheShard) {
   EXPECT_THROW(shardFromSlurm(env), InputError);
   vars["SLURM_ARRAY_TASK_ID"] = "x";
   EXPECT_THROW(shardFromSlurm(env), InputError);
+  // Issue 25 item 15: a partial set is an error naming the missing variable, not ignored.
+  vars["SLURM_ARRAY_TASK_ID"] = "2";
   vars.erase("SLURM_ARRAY_TASK_MIN");
+  try {
+    shardFromSlurm(env);
+    ADD_FAILURE() << "ID and COUNT without MIN were ignored";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("SLURM_ARRAY_TASK_MIN: is not set"), std::string::npos)
+        << e.what();
+  }
+  vars.clear();
   EXPECT_FALSE(shardFromSlurm(env));
 }
 

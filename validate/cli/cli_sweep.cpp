@@ -20,13 +20,14 @@ namespace {
 
 struct SweepArgs {
   std::string sweep, out, shard;
-  bool resume = false, list = false;
+  bool resume = false, list = false, shardGiven = false;
   int jobs = 1;
 };
 
 /// --shard, else the Slurm array task's shard, else the whole sweep (docs/sweeps.md).
 Shard chosenShard(const SweepArgs& args) {
-  if (!args.shard.empty()) return parseShard(args.shard);
+  // Given means given: --shard "" is a bad shard, not the whole sweep.
+  if (args.shardGiven) return parseShard(args.shard);
   if (const auto slurm = shardFromSlurm(processEnv)) return *slurm;
   return Shard{};
 }
@@ -75,14 +76,17 @@ void addSweepCommand(CLI::App& app) {
       "DIR/jobs/<id>/; merges DIR/sweep.csv and the sweep report once every job is complete");
   cmd->add_option("sweep", args->sweep, "Sweep JSON (scenes/sweeps/*.json)")->required();
   cmd->add_option("--out", args->out, "Output directory (required unless --list)");
-  cmd->add_option("--shard", args->shard,
+  CLI::Option* shard = cmd->add_option("--shard", args->shard,
                   "Run shard i of N (i = 1..N); default: the Slurm array task's "
                   "(SLURM_ARRAY_TASK_ID - MIN + 1 of COUNT), else all jobs");
   cmd->add_flag("--resume", args->resume, "Skip jobs that are complete in DIR");
   cmd->add_option("--jobs", args->jobs, "Jobs run at once (they share --threads)")
       ->check(CLI::Range(1, 256));
   cmd->add_flag("--list", args->list, "Print the jobs (id and axis values) without running them");
-  cmd->callback([args] { runSweepCommand(*args); });
+  cmd->callback([args, shard] {
+    args->shardGiven = shard->count() > 0;
+    runSweepCommand(*args);
+  });
 }
 
 }  // namespace warpcheck

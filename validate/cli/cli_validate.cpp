@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
+#include <warpcheck/raytrace/io/foreign_text.h>
 #include <warpcheck/raytrace/io/input_error.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
@@ -9,6 +10,7 @@
 #include <warpcheck/validate/warps/plugin_warp.h>
 #include <warpcheck/validate/report/validation_writer.h>
 #include <warpcheck/validate/warps/image_warp.h>
+#include <warpcheck/validate/warps/isolated_plugin_warp.h>
 #include <warpcheck/validate/warps/subprocess_warp.h>
 #include <warpcheck/validate/warps/validation.h>
 #include <warpcheck/validate/warps/warp.h>
@@ -38,7 +40,7 @@ struct ValidateArgs {
   double timeoutS = 60;
   int jobs = 0;  ///< 0: as many as warpcheck has threads
   std::vector<std::string> failAbove, failBelow;
-  bool requireAll = false, noReport = false;
+  bool requireAll = false, noReport = false, pluginIsolated = false;
 };
 
 /// warpcheck's worker threads (--threads, or all cores).
@@ -85,7 +87,15 @@ std::unique_ptr<Warp> chosenWarp(const ValidateArgs& args) {
          return makeSubprocessWarp(subprocessOptions(args));
        }},
       {"--plugin", "--plugin LIB.so", &args.plugin,
-       [&] { return makePluginWarp(args.plugin, args.pluginConfig); }},
+       [&]() -> std::unique_ptr<Warp> {
+         if (!args.pluginIsolated) return makePluginWarp(args.plugin, args.pluginConfig);
+         killProgramsOnTermination();  // the plugin's processes end with warpcheck
+         IsolatedPluginOptions options;
+         options.library = args.plugin;
+         options.config = args.pluginConfig;
+         options.timeoutS = args.timeoutS;
+         return makeIsolatedPluginWarp(options);
+       }},
   };
   std::vector<std::string> flags, usages;
   const WarpSource* chosen = nullptr;
@@ -107,6 +117,7 @@ std::unique_ptr<Warp> chosenWarp(const ValidateArgs& args) {
   };
   onlyWith(!args.exrModel.empty(), !args.candidate.empty(), "--exr-model", "--candidate");
   onlyWith(!args.pluginConfig.empty(), !args.plugin.empty(), "--plugin-config", "--plugin");
+  onlyWith(args.pluginIsolated, !args.plugin.empty(), "--plugin-isolated", "--plugin");
   if ((args.outExt != ".flo" || args.jobs != 0) && args.command.empty()) {
     throw InputError("", "--out-ext/--jobs", "apply to --command only");
   }
@@ -144,8 +155,9 @@ void runValidate(const ValidateArgs& args) {
   for (const std::string& g : args.failBelow)
     gates.push_back(parseGate(g, false, "--fail-below", warp->product()));
   const DatasetIndex dataset = readDatasetIndex(args.dataset);
+  checkDatasetHasPairs(dataset);
   const std::string out =
-      args.out.empty() ? args.dataset + "/validation/" + warp->name() : args.out;
+      args.out.empty() ? defaultValidationOut(args.dataset, warp->name()) : args.out;
   checkValidationOut(out);
   // Made before the work so that an OUT of foreign files is refused before any pair is judged.
   StagedDirectory staged(out, "--out", validationEntries());
@@ -155,10 +167,13 @@ void runValidate(const ValidateArgs& args) {
   options.sceneFile = args.scene;
   // --jobs programs at once need as many threads to wait on them: raised for this run (never
   // above an explicit --threads, the smaller limit wins).
-  const int concurrency = std::max(workerThreads(), args.jobs);
+  int concurrency = std::max(workerThreads(), args.jobs);
   std::optional<tbb::global_control> moreThreads;
   if (concurrency > workerThreads())
     moreThreads.emplace(tbb::global_control::max_allowed_parallelism, size_t(concurrency));
+  // An explicit --threads stays the limit (TBB keeps the smallest of the controls): the arena
+  // asks for no more, so TBB has nothing to warn about (issue 25 item 11).
+  concurrency = std::min(concurrency, workerThreads());
   tbb::task_arena arena(concurrency);
   const ValidationResult result = arena.execute([&] {
     return validateDataset(
@@ -178,7 +193,8 @@ void runValidate(const ValidateArgs& args) {
   cli::reportOutput(out + "/results.json");
   if (!args.noReport) cli::reportOutput(out + "/report/index.html");
 
-  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed, {} timeout; {}\n", warp->name(),
+  fmt::print("{}: {} pairs: {} ok, {} missing, {} failed, {} timeout; {}\n",
+             foreignText(warp->name()),
              result.pairs.size(), result.ok, result.missing, result.failed, result.timeout,
              headline(result));
   std::fflush(stdout);
@@ -242,17 +258,21 @@ void addValidateCommand(CLI::App& app) {
                   "With --command: the extension of {out}: a flow format (.flo .exr .png .npy "
                   ".pfm) or a warped image (.tif .tiff .hdr .jpg .jpeg .bmp .tga .ppm)");
   cmd->add_option("--timeout-s", args->timeoutS,
-                  "With --command: seconds a pair's program may run; then it is killed with its "
-                  "process group and the pair is 'timeout'");
+                  "With --command or --plugin-isolated: seconds a pair's program or plugin call "
+                  "may run; then it is killed with its process group and the pair is 'timeout'");
   cmd->add_option("--jobs", args->jobs,
-                  "With --command: programs run at once (default: warpcheck's threads); results "
-                  "do not depend on it")
+                  "With --command: programs run at once (default: warpcheck's threads; "
+                  "above the default it adds threads to wait on them, but never above an "
+                  "explicit --threads, which stays the limit); results do not depend on it")
       ->check(CLI::Range(1, 1024));
   cmd->add_option("--plugin", args->plugin,
                   "Load a warp from a shared library with the C ABI of "
                   "<warpcheck/validate/warps/warp_plugin.h> (docs/validate-your-warp.md)");
   cmd->add_option("--plugin-config", args->pluginConfig,
                   "With --plugin: text passed to warpcheck_plugin_create");
+  cmd->add_flag("--plugin-isolated", args->pluginIsolated,
+                "With --plugin: load the plugin in child processes (one per concurrent call), "
+                "so that a crash, exit() or hang past --timeout-s fails that pair only");
   cmd->add_option("--out", args->out,
                   "Output directory (default DATASET/validation/<candidate name>; the "
                   "candidate directory's name, model-<NAME>, command-<PROGRAM> or plugin-<LIB>)");

@@ -4,7 +4,10 @@
 // validate/cli/cli_<name>.{h,cpp} (see cli_common.h); adding one is one line below.
 #include <fmt/format.h>
 #include <tbb/global_control.h>
+#include <warpcheck/raytrace/io/foreign_text.h>
 #include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/termination.h>
+#include <warpcheck/validate/warps/isolated_plugin_warp.h>
 
 #include <CLI/CLI.hpp>
 #include <malloc.h>
@@ -29,7 +32,9 @@ constexpr int kExitInput = 2;
 constexpr int kExitRuntime = 3;
 
 /// One line per error (docs/design.md §6): library messages (e.g. OpenImageIO's) may hold newlines.
-void printError(std::string message) {
+void printError(const std::string& text) {
+  // Messages may quote foreign text (file names, a library's words): valid UTF-8, no escapes.
+  std::string message = warpcheck::foreignText(text);
   for (size_t at = message.find('\n'); at != std::string::npos; at = message.find('\n', at)) {
     message.replace(at, 1, "; ");
   }
@@ -74,7 +79,14 @@ void keepFreedMemory() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The child of `validate --plugin-isolated` (validate/warps/isolated_plugin_warp.h): it serves
+  // the plugin on stdin, with default signal handling.
+  if (argc == 2 && std::string(argv[1]) == warpcheck::kPluginHostCommand) {
+    return warpcheck::runPluginHost(0);
+  }
   keepFreedMemory();
+  // Ctrl-C, SIGTERM and SIGHUP leave no staging or temporary directory behind (issue 25 item 9).
+  warpcheck::installTerminationCleanup();
   CLI::App app{
       "warpcheck: exact ray-traced ground truth for image-based-rendering warps, and "
       "how far a warp is from it",

@@ -9,8 +9,12 @@
 #include <warpcheck/raytrace/scene/scene.h>
 #include <warpcheck/raytrace/io/strict_json.h>
 
+#include <chrono>
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <optional>
+#include <thread>
 
 #include "bindings.h"
 #include "numpy_buffers.h"
@@ -49,6 +53,29 @@ py::dict frameArrays(Frame&& frame) {
   if (!frame.normal.empty()) out["normal"] = adoptVector(std::move(frame.normal), {h, w, 3});
   if (!frame.geomId.empty()) out["id"] = adoptVector(std::move(frame.geomId), {h, w});
   return out;
+}
+
+/// RenderOptions::interrupted for a call from Python: on the calling thread (TBB runs tiles on it
+/// too), at most every 20 ms, it takes the GIL and runs PyErr_CheckSignals, so Ctrl-C stops a
+/// long render within a tile or so instead of when it returns (issue 25 item 19). The
+/// KeyboardInterrupt stays set for the caller to raise.
+std::function<bool()> signalCheck() {
+  struct State {
+    std::thread::id caller = std::this_thread::get_id();
+    std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+    bool raised = false;
+  };
+  auto state = std::make_shared<State>();
+  return [state] {
+    if (std::this_thread::get_id() != state->caller) return false;
+    const auto now = std::chrono::steady_clock::now();
+    if (state->raised) return true;
+    if (now - state->last < std::chrono::milliseconds(20)) return false;
+    state->last = now;
+    py::gil_scoped_acquire gil;
+    state->raised = PyErr_CheckSignals() != 0;
+    return state->raised;
+  };
 }
 
 }  // namespace
@@ -138,13 +165,16 @@ void bindRaytrace(py::module_& m) {
       "render",
       [](const Scene& scene, const Camera& camera, bool depthOnly, bool shadows, int threads) {
         Frame frame;
-        {
+        try {
           py::gil_scoped_release release;
           ThreadLimit limit(threads);
           RenderOptions options;
           options.depthOnly = depthOnly;
           options.shadows = shadows;
+          options.interrupted = signalCheck();
           frame = render(scene, camera, options);
+        } catch (const RenderInterrupted&) {
+          throw py::error_already_set();  // the KeyboardInterrupt PyErr_CheckSignals raised
         }
         return frameArrays(std::move(frame));
       },

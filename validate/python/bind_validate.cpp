@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 #include <warpcheck/flow/ground_truth.h>
 #include <warpcheck/flow/motion.h>
+#include <warpcheck/raytrace/io/foreign_text.h>
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/io/staged_directory.h>
 #include <warpcheck/validate/experiment/experiment.h>
@@ -85,9 +86,7 @@ class PythonWarp : public Warp {
       if (e.matches(PyExc_KeyboardInterrupt) || e.matches(PyExc_SystemExit)) throw;
       // Any other Python exception fails this pair only; its text is the pair's message.
       out.status = WarpStatus::kFailed;
-      out.message = py::str(e.value());
-      e.restore();
-      PyErr_Clear();
+      out.message = exceptionText(e);
       return out;
     }
     if (result.is_none()) {
@@ -104,6 +103,24 @@ class PythonWarp : public Warp {
   }
 
  private:
+  /// The exception's text as UTF-8 whatever it holds: a lone surrogate (os.fsdecode of a
+  /// Latin-1 file name) is written as \udce9 instead of failing the conversion, so the pair
+  /// fails, not the whole run (issue 25 item 4).
+  static std::string exceptionText(py::error_already_set& e) {
+    std::string text = "(the exception has no text)";
+    PyObject* str = PyObject_Str(e.value().ptr());
+    if (str != nullptr) {
+      PyObject* bytes = PyUnicode_AsEncodedString(str, "utf-8", "backslashreplace");
+      if (bytes != nullptr) {
+        text.assign(PyBytes_AS_STRING(bytes), size_t(PyBytes_GET_SIZE(bytes)));
+        Py_DECREF(bytes);
+      }
+      Py_DECREF(str);
+    }
+    PyErr_Clear();  // a failure of str() itself leaves its own error set
+    return foreignText(text);
+  }
+
   /// A copy the callback may keep: the spans view the engine's frame, which dies after the pair.
   static py::object copyImage(std::span<const float> values, const Intrinsics& in, int channels) {
     if (values.empty()) return py::none();
@@ -132,7 +149,7 @@ py::list pairRows(const ValidationResult& result) {
                                               ? pairStat(pair, stat)
                                               : std::numeric_limits<double>::quiet_NaN();
     }
-    row["message"] = pair.message;
+    row["message"] = validUtf8(pair.message);  // py::str decodes strictly
     rows.append(row);
   }
   return rows;
@@ -141,16 +158,24 @@ py::list pairRows(const ValidationResult& result) {
 py::list validatePython(const DatasetIndex& dataset, py::object callback, const std::string& name,
                         const std::string& description, const std::string& out, bool report,
                         int threads) {
-  if (!out.empty()) checkValidationOut(out);
+  checkDatasetHasPairs(dataset);
+  // As the CLI: OUT is checked and staged before fn is called once, so an OUT holding foreign
+  // files is refused before any work (issue 25 item 17).
+  std::unique_ptr<StagedDirectory> staged;
+  if (!out.empty()) {
+    checkValidationOut(out);
+    staged = std::make_unique<StagedDirectory>(out, "out", validationEntries());
+  }
   PythonWarp warp(std::move(callback), name, description);
   ValidationResult result;
   {
     py::gil_scoped_release release;
     ThreadLimit limit(threads);
     result = validateDataset(dataset, warp);
-    if (!out.empty()) {
-      writeValidation(out, result, {}, checkGates(result, {}),
-                      report ? ValidationReport::kYes : ValidationReport::kNo);
+    if (staged) {
+      writeValidationFiles(staged->path(), result, {}, checkGates(result, {}),
+                           report ? ValidationReport::kYes : ValidationReport::kNo);
+      staged->commit();
     }
   }
   return pairRows(result);

@@ -104,9 +104,26 @@ py::array_t<uint8_t, py::array::c_style> maskImage(const py::handle& value, cons
   if (!(a.flags() & py::array::c_style)) {
     rejectArray(name, expected, a, "it is not C-contiguous (pass np.ascontiguousarray(...))");
   }
+  // The values are checked as they are, before the conversion to uint8 would wrap 256 to 0
+  // (visible) and -1 to 255 (issue 25 item 18).
+  const auto wide = py::array_t<int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!wide) throw py::error_already_set();
+  const int64_t* v = wide.data();
+  const size_t n = size_t(rows) * size_t(cols);
+  for (size_t k = 0; k < n; ++k) {
+    if (v[k] < 0 || v[k] > 4) {
+      // uint64 values above INT64_MAX become negative here: still rejected.
+      throw InputError("", name,
+                       fmt::format("value {} at row {}, column {} is not a mask value 0..4 (0 "
+                                   "visible, 1 occluded, 2 out of frame, 3 behind the camera, 4 "
+                                   "sky)",
+                                   a.dtype().kind() == 'u' ? fmt::format("{}", uint64_t(v[k]))
+                                                           : fmt::format("{}", v[k]),
+                                   k / size_t(cols), k % size_t(cols)));
+    }
+  }
   auto out = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!out) throw py::error_already_set();
-  // Values above 4 are reported by the library that reads the mask (naming the pixel).
   return out;
 }
 

@@ -279,7 +279,7 @@ std::string resultsJson(const ExperimentConfig& c, const std::vector<SequenceRes
   j["fallback_rays"] = fallback.hits;
   j["fallback_traced_rays"] = fallback.traced;
   if (!meta.phases.empty()) j["profile"] = profileJson(meta);
-  return j.dump(1) + "\n";
+  return j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 const std::vector<std::string>& resultsEntries() {

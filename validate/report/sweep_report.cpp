@@ -396,7 +396,8 @@ void writeSweepReport(const std::string& sweepDir) {
   const std::string csv = readInputFile(sweepDir + "/sweep.csv", kMaxJsonFileBytes);
   const std::string manifest = readInputFile(sweepDir + "/sweep.json", kMaxJsonFileBytes);
   const std::string html = sweepReportHtml(csv, manifest, sweepDir);
-  StagedDirectory staged(sweepDir + "/report", "DIR/report", {"sweep.html"});
+  // Two shards finishing at once both merge: the second waits for the first.
+  StagedDirectory staged(sweepDir + "/report", "DIR/report", {"sweep.html"}, LockWait::kWait);
   writeFileAtomically(staged.path() + "/sweep.html", html);
   staged.commit();
 }

@@ -181,10 +181,21 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
     pairs.push_back(std::move(r));
   }
   j["pairs"] = std::move(pairs);
-  return j.dump(1) + "\n";
+  return j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 void checkValidationOut(const std::string& outDir) { checkDatasetDirectory(outDir); }
+
+std::string defaultValidationOut(const std::string& datasetDir, const std::string& warpName) {
+  // The default stays inside the dataset: a validation/ that is a link would send it elsewhere.
+  const std::string parent = datasetDir + "/validation";
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(parent, ec))) {
+    throw InputError(parent, "--out",
+                     symlinkProblem(parent) + "; or give --out to write the results there");
+  }
+  return parent + "/" + warpName;
+}
 
 std::vector<std::string> validationEntries() { return {"pairs.csv", "results.json", "report"}; }
 

@@ -35,6 +35,10 @@ std::string validationJson(const ValidationResult& result, const std::vector<Gat
 /// writable nearest ancestor); InputError naming "--out" otherwise.
 void checkValidationOut(const std::string& outDir);
 
+/// `DATASET/validation/<warp name>`, the default OUT; InputError (exit 2) if DATASET/validation
+/// is a symbolic link (the default would leave the dataset; issue 25 item 16).
+std::string defaultValidationOut(const std::string& datasetDir, const std::string& warpName);
+
 /// Whether the HTML report (OUT/report/, validation_report.h) is written beside the data.
 enum class ValidationReport : bool { kNo, kYes };
 

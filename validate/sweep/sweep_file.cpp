@@ -429,12 +429,20 @@ long long gridSize(const std::vector<std::vector<AxisValue>>& values, const Json
 /// Extra combinations: objects with one value per axis; an axis not given takes the grid's
 /// first value.
 std::vector<std::array<AxisValue, kSweepAxisCount>> parseExtras(
-    JsonObject& o, const std::vector<std::vector<AxisValue>>& grid, const SweepContext& ctx) {
+    JsonObject& o, const std::vector<std::vector<AxisValue>>& grid, long long gridJobs,
+    const SweepContext& ctx) {
   std::vector<std::array<AxisValue, kSweepAxisCount>> extras;
   if (!o.has("extra")) return extras;
   const json& list = o.raw("extra");
   if (!list.is_array() || list.size() > size_t(kMaxSweepJobs)) {
     o.fail("extra", fmt::format("expected a list of at most {} combination objects", kMaxSweepJobs));
+  }
+  // The cap is on the sweep's jobs, grid and extras together (checked before any is made).
+  if ((long long)list.size() > kMaxSweepJobs - gridJobs) {
+    o.fail("extra", fmt::format("{} extra combinations with the grid's {} jobs make {}, above the "
+                                "cap of {} jobs (kMaxSweepJobs)",
+                                list.size(), gridJobs, gridJobs + (long long)list.size(),
+                                kMaxSweepJobs));
   }
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string where = fmt::format("/extra/{}", i);
@@ -510,7 +518,7 @@ SweepSpec parseSweep(const json& value, const std::string& path) {
 
   const auto grid = parseAxes(o, ctx);
   const long long total = gridSize(grid, o);
-  const auto extras = parseExtras(o, grid, ctx);
+  const auto extras = parseExtras(o, grid, total, ctx);
   o.finish();
 
   // Grid order: the last axis varies fastest (an odometer over kSweepAxes).

@@ -25,6 +25,12 @@ namespace {
 
 constexpr const char* kManifestFormat = "warpcheck-sweep/1";
 
+/// A JSON file's text; bytes that are not UTF-8 (a file name's) become U+FFFD rather than
+/// ending the sweep (issue 25 item 4).
+std::string fileText(const json& j) {
+  return j.dump(1, ' ', false, json::error_handler_t::replace) + "\n";
+}
+
 RefreshPolicy refreshFrom(const json& r) {
   RefreshPolicy p;
   p.kind = r["policy"] == "closed" ? RefreshPolicy::Kind::Closed : RefreshPolicy::Kind::Open;
@@ -125,6 +131,18 @@ bool hasVisibleEntries(const std::string& dir) {
   return false;
 }
 
+/// create_directories, with a one-line exit 2 naming the directory (a /proc path, a read-only
+/// file system) instead of a raw filesystem_error.
+void createOutDirectory(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw InputError(dir, "--out",
+                     fmt::format("cannot create the directory ({})",
+                                 ec ? ec.message() : "a file of that name exists"));
+  }
+}
+
 void checkManifest(const SweepSpec& spec, const std::string& dir, const std::string& manifestFile) {
   json existing;
   try {
@@ -187,6 +205,10 @@ json sweepManifest(const SweepSpec& spec) {
 void prepareSweepDirectory(const SweepSpec& spec, const std::string& dir) {
   std::error_code ec;
   const std::string manifestFile = dir + "/sweep.json";
+  // The rule of every output directory (raytrace/io/staged_directory.h): not a link.
+  if (fs::is_symlink(fs::symlink_status(dir, ec))) {
+    throw InputError(dir, "--out", symlinkProblem(dir));
+  }
   if (fs::exists(dir, ec)) {
     if (!fs::is_directory(dir, ec)) throw InputError(dir, "--out", "exists and is not a directory");
     if (fs::exists(manifestFile, ec)) {
@@ -198,12 +220,12 @@ void prepareSweepDirectory(const SweepSpec& spec, const std::string& dir) {
     }
   } else {
     checkOutputPath(dir, "--out");  // its parent exists and is writable
-    fs::create_directories(dir);
+    createOutDirectory(dir);
   }
   // The manifest comes before jobs/, so a shard starting at the same moment sees either an
   // empty directory or the manifest (the same bytes from every shard of one sweep).
-  writeFileAtomically(manifestFile, sweepManifest(spec).dump(1) + "\n");
-  fs::create_directories(dir + "/jobs");
+  writeFileAtomically(manifestFile, fileText(sweepManifest(spec)));
+  createOutDirectory(dir + "/jobs");
 }
 
 std::string jobDirectory(const std::string& dir, const std::string& id) {
@@ -219,14 +241,13 @@ void runSweepJob(const SweepSpec& spec, const SweepJob& job, const std::string& 
   StagedDirectory staged(jobDirectory(dir, job.id), "--out", sweepJobEntries());
   const std::string at = staged.path();
   writeFileAtomically(at + "/job.json",
-                      json({{"id", job.id},
-                            {"index", job.index},
-                            {"sweep_file", spec.file},
-                            {"axes", job.axisText},
-                            {"config", job.config}})
-                              .dump(1) + "\n");
-  writeFileAtomically(at + "/scene.json", job.config["scene"].dump(1) + "\n");
-  writeFileAtomically(at + "/path.json", job.config["path"].dump(1) + "\n");
+                      fileText({{"id", job.id},
+                                {"index", job.index},
+                                {"sweep_file", spec.file},
+                                {"axes", job.axisText},
+                                {"config", job.config}}));
+  writeFileAtomically(at + "/scene.json", fileText(job.config["scene"]));
+  writeFileAtomically(at + "/path.json", fileText(job.config["path"]));
   std::vector<std::string> values;
   try {
     const ExperimentOutcome out =
@@ -251,7 +272,7 @@ void runSweepJob(const SweepSpec& spec, const SweepJob& job, const std::string& 
   json summary = json::object();
   for (size_t i = 0; i < header.size(); ++i) summary[header[i]] = row[i];
   // Written last: its presence marks the job complete (docs/sweeps.md).
-  writeFileAtomically(at + "/summary.json", summary.dump(1) + "\n");
+  writeFileAtomically(at + "/summary.json", fileText(summary));
   staged.commit();
 }
 

@@ -47,9 +47,22 @@ Shard parseShard(const std::string& text, const std::string& where) {
 }
 
 std::optional<Shard> shardFromSlurm(const EnvLookup& env) {
-  if (!env("SLURM_ARRAY_TASK_ID") || !env("SLURM_ARRAY_TASK_MIN") ||
-      !env("SLURM_ARRAY_TASK_COUNT")) {
-    return std::nullopt;
+  // All three or none: a partial set (a hand-made environment, a Slurm that does not export
+  // MIN) would otherwise run every job in every task.
+  constexpr const char* kNames[] = {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN",
+                                    "SLURM_ARRAY_TASK_COUNT"};
+  int set = 0;
+  for (const char* name : kNames) set += env(name) ? 1 : 0;
+  if (set == 0) return std::nullopt;
+  if (set != 3) {
+    for (const char* name : kNames) {
+      if (env(name)) continue;
+      throw InputError("", name,
+                       fmt::format("is not set while {} {}; a Slurm array task sets "
+                                   "SLURM_ARRAY_TASK_ID, _MIN and _COUNT (or give --shard i/N)",
+                                   set == 1 ? "another of the three is" : "the other two are",
+                                   "set"));
+    }
   }
   const long long id = slurmNumber(env, "SLURM_ARRAY_TASK_ID");
   const long long min = slurmNumber(env, "SLURM_ARRAY_TASK_MIN");

@@ -1,10 +1,13 @@
 #include <dlfcn.h>
 #include <fmt/format.h>
+#include <warpcheck/raytrace/io/foreign_text.h>
 #include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/input_file.h>
 #include <warpcheck/validate/warps/plugin_warp.h>
 #include <warpcheck/validate/warps/warp_plugin.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <optional>
@@ -17,6 +20,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kFlag = "--plugin";
+/// A plugin's error string is read up to this many bytes (a missing NUL cannot run away).
+constexpr size_t kMaxPluginText = 4096;
 
 /// The dlopen handle, closed last.
 struct Library {
@@ -43,7 +48,7 @@ class PluginWarp : public Warp {
     if (plugin_ == nullptr) {
       const char* e = error_(nullptr);
       throw InputError(path_, kFlag,
-                       fmt::format("warpcheck_plugin_create failed: {}", e ? e : "(no message)"));
+                       fmt::format("warpcheck_plugin_create failed: {}", textOf(e)));
     }
     if (info.product != WARPCHECK_PRODUCT_FLOW && info.product != WARPCHECK_PRODUCT_IMAGE) {
       destroy_(plugin_);
@@ -55,7 +60,7 @@ class PluginWarp : public Warp {
     }
     product_ = info.product;
     threadSafe_ = (info.flags & WARPCHECK_PLUGIN_THREAD_SAFE) != 0;
-    if (info.name) pluginName_ = info.name;
+    if (info.name) pluginName_ = foreignText(std::string_view(info.name).substr(0, 200));
   }
 
   ~PluginWarp() override {
@@ -103,15 +108,25 @@ class PluginWarp : public Warp {
     if (rc != 0) {
       const char* e = error_(plugin_);  // before the lock is released: the same instance state
       out.status = WarpStatus::kFailed;
-      out.message = fmt::format("plugin returned {}: {}", rc, e ? e : "(no message)");
+      out.message = fmt::format("plugin returned {}: {}", rc, textOf(e));
       return out;
     }
     lock.reset();
+    // The plugin may write only into data (warp_plugin.h): the fields warpcheck set are checked
+    // before anything is read, so a plugin that changed a size or swapped the buffer fails its
+    // pair instead of having its flow read past the buffer or silently ignored (issue 25
+    // items 3 and 5).
+    if (std::optional<std::string> broken = brokenOutput(output, data.data(), in, channels)) {
+      out.status = WarpStatus::kFailed;
+      out.message = *broken;
+      return out;
+    }
     out.status = WarpStatus::kOk;
+    const int width = in.intrinsics.width, height = in.intrinsics.height;
     if (image) {
-      out.image = WarpedImage{output.width, output.height, 4, std::move(data)};
+      out.image = WarpedImage{width, height, 4, std::move(data)};
     } else {
-      out.flow.allocate(output.width, output.height, WithMask::kNo);
+      out.flow.allocate(width, height, WithMask::kNo);
       for (size_t n = 0; n < out.flow.pixelCount(); ++n) {
         out.flow.u[n] = data[2 * n];
         out.flow.v[n] = data[2 * n + 1];
@@ -134,7 +149,42 @@ class PluginWarp : public Warp {
     return reinterpret_cast<Fn>(s);
   }
 
+  /// What is wrong with the warpcheck_output a plugin returned, naming the plugin, the pair
+  /// and the rule, or nothing.
+  std::optional<std::string> brokenOutput(const warpcheck_output& output, const float* buffer,
+                                          const WarpInput& in, int channels) const {
+    const std::string who =
+        fmt::format("plugin {} on pair {:06d}-{:06d}", path_, in.base, in.target);
+    if (output.data != buffer) {
+      return fmt::format("{} replaced warpcheck_output.data with its own buffer; a plugin must "
+                         "write into the buffer warpcheck allocated (warp_plugin.h)",
+                         who);
+    }
+    if (output.width != in.intrinsics.width || output.height != in.intrinsics.height) {
+      return fmt::format("{} set warpcheck_output to {}x{} but the dataset's frames are {}x{}; "
+                         "the output's sizes are warpcheck's and must not be changed",
+                         who, output.width, output.height, in.intrinsics.width,
+                         in.intrinsics.height);
+    }
+    if (output.channels != channels || output.product != product_ ||
+        output.struct_size != sizeof output) {
+      return fmt::format("{} changed warpcheck_output's channels, product or struct_size "
+                         "(channels {}, expected {}); they are warpcheck's and must not be "
+                         "changed",
+                         who, output.channels, channels);
+    }
+    return std::nullopt;
+  }
+
+  /// A plugin's string, bounded and made safe for results.json and the terminal.
+  static std::string textOf(const char* text) {
+    if (text == nullptr) return "(no message)";
+    return foreignText(std::string_view(text, ::strnlen(text, kMaxPluginText)));
+  }
+
   void load() {
+    // A FIFO would block dlopen forever, a device never ends: the rule of every input file.
+    checkInputFile(path_, kNoFileSizeCap, kFlag);
     // A bare name would make dlopen search the library path: a plugin is always a file.
     const std::string file = path_.find('/') == std::string::npos ? "./" + path_ : path_;
     library_.handle = ::dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);

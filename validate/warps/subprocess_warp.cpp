@@ -10,8 +10,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 #include <warpcheck/flow/flow_io.h>
+#include <warpcheck/raytrace/io/foreign_text.h>
 #include <warpcheck/raytrace/io/image_io.h>
 #include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/termination.h>
 #include <warpcheck/validate/warps/subprocess_warp.h>
 
 #include <algorithm>
@@ -59,7 +61,9 @@ class StderrTail {
         finishLine();
         continue;
       }
-      if (current_.size() < kStderrLineBytes) {
+      // Three bytes past the cap are kept until the line ends, so that the cut can step back
+      // to the start of a character that crosses it.
+      if (current_.size() < kStderrLineBytes + 3) {
         current_ += data[i];
       } else {
         cut_ = true;
@@ -73,7 +77,13 @@ class StderrTail {
 
  private:
   void finishLine() {
-    lines_.push_back(cut_ ? current_ + "…" : current_);
+    // The cut is on a character boundary, and the program's bytes become valid UTF-8 without
+    // control characters: they go into results.json and onto a terminal.
+    if (current_.size() > kStderrLineBytes) {
+      current_.resize(utf8Prefix(current_, kStderrLineBytes));
+      cut_ = true;
+    }
+    lines_.push_back(cut_ ? foreignText(current_) + "…" : foreignText(current_));
     if (lines_.size() > size_t(kStderrTailLines)) lines_.pop_front();
     current_.clear();
     cut_ = false;
@@ -116,46 +126,14 @@ bool hasEnded(pid_t pid) {
 constexpr int kMaxLivePrograms = 1024;
 static_assert(std::atomic<pid_t>::is_always_lock_free);
 std::atomic<pid_t> gLiveGroups[kMaxLivePrograms];
-constexpr int kTerminationSignals[] = {SIGINT, SIGTERM, SIGHUP};
-struct sigaction gPreviousActions[std::size(kTerminationSignals)];
-std::atomic<bool> gHandlerInstalled{false};
 
-// Only async-signal-safe calls: kill, sigaction, raise.
-void killLiveGroupsAndReraise(int sig) {
+// Async-signal-safe only (kill): the termination hook (raytrace/io/termination.h).
+void killLiveGroups() {
   for (std::atomic<pid_t>& slot : gLiveGroups) {
     const pid_t group = slot.load(std::memory_order_relaxed);
     if (group > 0) ::kill(-group, SIGKILL);
   }
-  for (size_t k = 0; k < std::size(kTerminationSignals); ++k)
-    if (kTerminationSignals[k] == sig) ::sigaction(sig, &gPreviousActions[k], nullptr);
-  ::raise(sig);  // delivered as the previous disposition says once this handler returns
 }
-
-/// Holds a running program's process group in a slot of gLiveGroups until release().
-class LiveGroup {
- public:
-  explicit LiveGroup(pid_t group) {
-    for (std::atomic<pid_t>& slot : gLiveGroups) {
-      pid_t expected = 0;
-      if (slot.compare_exchange_strong(expected, group)) {
-        slot_ = &slot;
-        return;
-      }
-    }
-  }
-  /// Called after the group was killed and before the leader is reaped, so that the handler
-  /// never signals a group id the system may have given to someone else.
-  void release() {
-    if (slot_) slot_->store(0);
-    slot_ = nullptr;
-  }
-  ~LiveGroup() { release(); }
-  LiveGroup(const LiveGroup&) = delete;
-  LiveGroup& operator=(const LiveGroup&) = delete;
-
- private:
-  std::atomic<pid_t>* slot_ = nullptr;
-};
 
 int reap(pid_t pid) {
   int status = 0;
@@ -292,6 +270,29 @@ std::string replaceAll(std::string text, const std::string& from, const std::str
   return text;
 }
 
+/// `{target_json}`'s bytes, checked: a full or failing disk is the run's failure (exit 3 naming
+/// the file), not the program's.
+void writeTargetJson(const std::string& file, const std::string& text) {
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw RuntimeFailure(fmt::format("cannot create {}: {}", file, std::strerror(errno)));
+  }
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int e = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      throw RuntimeFailure(fmt::format("cannot write {}: {}", file, std::strerror(e)));
+    }
+    done += size_t(n);
+  }
+  if (::close(fd) != 0) {
+    throw RuntimeFailure(fmt::format("cannot write {}: {}", file, std::strerror(errno)));
+  }
+}
+
 /// A warped image as WarpedImage: RGB or RGBA (alpha < 0.5 = hole), samples as read (float
 /// formats as stored, integer formats normalised to [0, 1]).
 WarpedImage readWarpedImage(const std::string& path) {
@@ -360,15 +361,24 @@ class SubprocessWarp : public Warp {
           fmt::format("cannot create a temporary directory {}: {}", pattern, std::strerror(errno)));
     }
     tempDir_ = pattern;
+    removeTempDir_ = std::make_unique<RemoveOnTermination>(tempDir_);
   }
 
   WarpOutput warp(const WarpInput& in) const override {
     const std::string pair = fmt::format("{:06d}-{:06d}", in.base, in.target);
     const fs::path pairDir = fs::path(tempDir_) / pair;
-    fs::create_directories(pairDir);
+    // Not create_directories: after a termination signal removed the temporary directory, a
+    // pair still starting must not make it again.
+    if (terminationRequested()) throw RuntimeFailure("interrupted");
+    std::error_code made;
+    fs::create_directory(pairDir, made);
+    if (made) {
+      throw RuntimeFailure(fmt::format("cannot create the temporary directory {}: {}",
+                                       pairDir.string(), made.message()));
+    }
     const std::string targetJson = (pairDir / "target.json").string();
     const std::string out = (pairDir / ("out" + options_.outExt)).string();
-    std::ofstream(targetJson, std::ios::binary) << targetJsonText(dataset_, in.pairIndex);
+    writeTargetJson(targetJson, targetJsonText(dataset_, in.pairIndex));
 
     const std::map<std::string, std::string> values = {
         {"base_exr", fs::path(datasetDir_) / dataset_.frames[size_t(in.base)].image},
@@ -391,9 +401,12 @@ class SubprocessWarp : public Warp {
     }
     slots_.release();
     WarpOutput result = judgeRun(run, out, in.intrinsics);
-    // The temporary paths differ per run: messages name them as {out} so that results.json is
-    // the same bytes for the same program.
+    // The temporary paths differ per run: messages name them by their placeholders ({out},
+    // {target_json}; the directories holding them as {tmp}) so that results.json is the same
+    // bytes for the same program.
     result.message = replaceAll(result.message, out, "{out}");
+    result.message = replaceAll(result.message, targetJson, "{target_json}");
+    result.message = replaceAll(result.message, tempDir_, "{tmp}");
     std::error_code ec;
     fs::remove_all(pairDir, ec);
     return result;
@@ -442,10 +455,26 @@ class SubprocessWarp : public Warp {
   bool image_ = false;
   DatasetIndex dataset_;
   std::string datasetDir_, tempDir_;
+  std::unique_ptr<RemoveOnTermination> removeTempDir_;  ///< Ctrl-C removes it too
   mutable JobSlots slots_;
 };
 
 }  // namespace
+
+LiveGroup::LiveGroup(pid_t group) {
+  for (std::atomic<pid_t>& slot : gLiveGroups) {
+    pid_t expected = 0;
+    if (slot.compare_exchange_strong(expected, group)) {
+      slot_ = &slot;
+      return;
+    }
+  }
+}
+
+void LiveGroup::release() {
+  if (slot_) slot_->store(0);
+  slot_ = nullptr;
+}
 
 std::vector<std::string> splitCommandLine(const std::string& command) {
   std::vector<std::string> words;
@@ -546,6 +575,10 @@ std::string targetJsonText(const DatasetIndex& dataset, int pairIndex) {
 
 ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS) {
   ProgramRun run;
+  if (terminationRequested()) {  // the run is ending: start nothing the handler would miss
+    run.code = EINTR;
+    return run;
+  }
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) {
     run.code = errno;
@@ -620,12 +653,8 @@ std::unique_ptr<Warp> makeSubprocessWarp(const SubprocessWarpOptions& options) {
 }
 
 void killProgramsOnTermination() {
-  if (gHandlerInstalled.exchange(true)) return;
-  struct sigaction action{};
-  action.sa_handler = killLiveGroupsAndReraise;
-  sigemptyset(&action.sa_mask);
-  for (size_t k = 0; k < std::size(kTerminationSignals); ++k)
-    ::sigaction(kTerminationSignals[k], &action, &gPreviousActions[k]);
+  setTerminationSignalHook(killLiveGroups);
+  installTerminationCleanup();
 }
 
 }  // namespace warpcheck

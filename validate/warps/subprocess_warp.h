@@ -20,6 +20,9 @@
 /// InputError (exit 2) naming it.
 #include <warpcheck/validate/warps/warp.h>
 
+#include <sys/types.h>
+
+#include <atomic>
 #include <map>
 #include <memory>
 #include <string>
@@ -64,12 +67,30 @@ inline constexpr size_t kStderrLineBytes = 400;
 ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS);
 
 /// For the command line: on SIGINT, SIGTERM or SIGHUP, kill the process groups of the programs
-/// runProgram is running, then end as that signal would have (the previous disposition is
-/// restored and the signal raised again). The programs run in their own process groups so that
+/// runProgram is running, remove the temporary directories and staging directories
+/// (raytrace/io/termination.h), then end as that signal would have (default action, signal
+/// raised again). No program is started once such a signal arrived. The programs run in their
+/// own process groups so that
 /// a timeout can kill what they started — which also keeps a terminal's Ctrl-C, sent to
 /// warpcheck's group, from reaching them. Idempotent. The library never installs it itself: a
 /// host embedding warpcheck (Python) keeps its own handlers.
 void killProgramsOnTermination();
+
+/// Holds a running process group (a program's, an isolated plugin's) in the set the termination
+/// hook of killProgramsOnTermination kills, until release(). release() must come after the
+/// group was killed and before its leader is reaped, so that the hook never signals a group id
+/// the system may have given to someone else.
+class LiveGroup {
+ public:
+  explicit LiveGroup(pid_t group);
+  void release();
+  ~LiveGroup() { release(); }
+  LiveGroup(const LiveGroup&) = delete;
+  LiveGroup& operator=(const LiveGroup&) = delete;
+
+ private:
+  std::atomic<pid_t>* slot_ = nullptr;
+};
 
 struct SubprocessWarpOptions {
   std::string command;         ///< the --command string

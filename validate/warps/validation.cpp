@@ -177,9 +177,18 @@ std::string datasetSceneFile(const DatasetIndex& dataset, const std::string& ove
                                                 : std::string()));
 }
 
+void checkDatasetHasPairs(const DatasetIndex& dataset) {
+  // No pair would pass --require-all and every gate vacuously (issue 25 item 20).
+  if (dataset.pairs.empty()) {
+    throw InputError(dataset.dir + "/dataset.json", "/pairs",
+                     "is empty: the dataset has no base-target pair to validate");
+  }
+}
+
 ValidationResult validateDataset(const DatasetIndex& dataset, Warp& warp,
                                  const std::function<void(int, int)>& onPair,
                                  const ValidationOptions& options) {
+  checkDatasetHasPairs(dataset);
   warp.prepare(dataset);
   ValidationResult result;
   result.dataset = dataset.dir;

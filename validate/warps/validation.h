@@ -83,6 +83,11 @@ std::vector<SequenceSummary> sequenceSummaries(const ValidationResult& result);
 /// (covisibility.h), which traces the dataset's scene: loadDatasetScene(dataset,
 /// options.sceneFile), loaded once before any pair. A target frame without colour is an
 /// InputError naming it.
+/// InputError (exit 2, naming dataset.json's /pairs) when the dataset has no pair: nothing would
+/// be judged and every gate would pass. validateDataset checks it first; callers that stage an
+/// output call it before.
+void checkDatasetHasPairs(const DatasetIndex& dataset);
+
 struct ValidationOptions {
   std::string sceneFile;  ///< image warps: the scene to trace instead of the dataset's
 };

@@ -31,6 +31,11 @@
  *     (i + 0.5, j + 0.5)); NaN = no estimate.
  *   - WARPCHECK_PRODUCT_IMAGE: channels = 4, linear-light RGBA of the base frame's colour warped
  *     to the target view; alpha < 0.5 marks a hole.
+ * The plugin writes the floats of `output->data` and nothing else: a plugin that points
+ * `data` at its own buffer, or changes width, height, channels, product or struct_size, fails
+ * that pair with a message naming the plugin, the pair and the rule (warpcheck checks the
+ * fields before it reads a float). Strings the plugin returns (info->name, error messages) are
+ * stored as UTF-8 without control characters: invalid bytes become U+FFFD.
  * Return 0 on success. Any other value makes that pair `failed` in pairs.csv, with the text of
  * warpcheck_plugin_error(plugin) (called right after, on the same thread) in results.json; the
  * run goes on. The string stays owned by the plugin and valid until its next call on that

@@ -117,5 +117,48 @@ TEST_F(StagedDirectoryTest, TemporariesOfAKilledWriterAreRemovedByTheNextOne) {
   EXPECT_EQ(entries(path("d")), (std::set<std::string>{"frame.exr", alive}));
 }
 
+// Issue 25 item 14: a second run into the same directory removed the first one's staging
+// directory. Now it is refused while the first holds the lock (flock: a second descriptor,
+// even in this process, cannot take it), and the lock file goes with the first.
+TEST_F(StagedDirectoryTest, ASecondRunIntoTheSameDirectoryIsRefusedWhileTheFirstHoldsIt) {
+  {
+    StagedDirectory first(out(), "--out", owned_);
+    test::writeText(first.path() + "/results.json", "first");
+    ASSERT_TRUE(fs::exists(stagedLockName(out())));
+    try {
+      StagedDirectory second(out(), "--out", owned_);
+      FAIL() << "no RuntimeFailure";
+    } catch (const RuntimeFailure& e) {
+      EXPECT_NE(std::string(e.what()).find(
+                    fmt::format("--out is in use by another warpcheck (pid {})", ::getpid())),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_EQ(test::readText(first.path() + "/results.json"), "first");  // untouched
+    first.commit();
+  }
+  EXPECT_EQ(test::readText(out() + "/results.json"), "first");
+  EXPECT_EQ(entries(dir_), std::set<std::string>{"out"});  // the lock file is gone too
+  { StagedDirectory again(out(), "--out", owned_); }      // and the directory is free
+}
+
+// Issue 25 item 16: one rule for an output directory that is a link, dangling or not.
+TEST_F(StagedDirectoryTest, AnOutputDirectoryThatIsASymbolicLinkIsRefused) {
+  fs::create_directories(path("real"));
+  fs::create_directory_symlink(path("real"), path("link"));
+  fs::create_symlink(path("nowhere"), path("dangling"));
+  for (const char* name : {"link", "dangling"}) {
+    try {
+      StagedDirectory staged(path(name), "--out", owned_);
+      FAIL() << name << ": no InputError";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("is a symbolic link"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_TRUE(fs::is_symlink(path("link")));
+  EXPECT_TRUE(fs::is_empty(path("real")));
+  EXPECT_EQ(entries(dir_), (std::set<std::string>{"real", "link", "dangling"}));
+}
+
 }  // namespace
 }  // namespace warpcheck
