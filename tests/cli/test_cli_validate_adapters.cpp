@@ -450,7 +450,8 @@ TEST_F(CliValidateAdaptersTest, PluginMissingAFunctionIsExitTwoNamingIt) {
       << r.err;
   const RunResult none = validate("--plugin '" + path("nope.so") + "'", path("out"));
   EXPECT_EQ(none.exitCode, 2) << none.err;
-  EXPECT_NE(none.err.find("nope.so: --plugin: cannot load"), std::string::npos) << none.err;
+  // The rule of every input file, before dlopen (issue 25 item 7).
+  EXPECT_NE(none.err.find("nope.so: --plugin: does not exist"), std::string::npos) << none.err;
   EXPECT_FALSE(fs::exists(path("out")));
 }
 
