@@ -79,12 +79,13 @@ void keepFreedMemory() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  keepFreedMemory();
   // The child of `validate --plugin-isolated` (validate/warps/isolated_plugin_warp.h): it serves
-  // the plugin on stdin, with default signal handling.
+  // the plugin on stdin, with default signal handling (and reuses freed memory as well: its
+  // per-pair buffers are frame-sized).
   if (argc == 2 && std::string(argv[1]) == warpcheck::kPluginHostCommand) {
     return warpcheck::runPluginHost(0);
   }
-  keepFreedMemory();
   // Ctrl-C, SIGTERM and SIGHUP leave no staging or temporary directory behind (issue 25 item 9).
   warpcheck::installTerminationCleanup();
   CLI::App app{

@@ -2,6 +2,7 @@
 #include <signal.h>
 #include <spawn.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -160,6 +161,38 @@ Io recvMessage(int fd, std::string& payload, Clock::time_point deadline) {
   return recvAll(fd, payload.data(), n, deadline);
 }
 
+/// The pixels of a pair travel through memory both processes map (a memfd, the child's fd 3),
+/// not the socket: per pixel 3 floats of colour, 1 of depth, then up to 4 of output.
+constexpr int kSharedFd = 3;
+constexpr size_t kFloatsPerPixel = 3 + 1 + 4;
+
+/// A MAP_SHARED mapping of a memfd, grown on demand.
+class SharedPixels {
+ public:
+  ~SharedPixels() { unmap(); }
+  /// Maps at least `bytes` of `fd`, enlarging the file first when `grow` (the parent's side).
+  bool reserve(int fd, size_t bytes, bool grow) {
+    if (bytes <= size_) return true;
+    unmap();
+    if (grow && ::ftruncate(fd, off_t(bytes)) != 0) return false;
+    void* p = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    if (p == MAP_FAILED) return false;
+    data_ = static_cast<float*>(p);
+    size_ = bytes;
+    return true;
+  }
+  float* data() const { return data_; }
+
+ private:
+  void unmap() {
+    if (data_) ::munmap(data_, size_);
+    data_ = nullptr;
+    size_ = 0;
+  }
+  float* data_ = nullptr;
+  size_t size_ = 0;
+};
+
 std::string endText(int status) {
   if (WIFEXITED(status)) return fmt::format("exited with status {}", WEXITSTATUS(status));
   if (WIFSIGNALED(status)) {
@@ -172,12 +205,14 @@ std::string endText(int status) {
 /// One child process serving the plugin.
 struct Host {
   pid_t pid = -1;
-  int fd = -1;
+  int fd = -1, shm = -1;
+  SharedPixels pixels;
   std::unique_ptr<LiveGroup> live;
   bool prepared = false;
 
   ~Host() {
     if (pid >= 0) kill();
+    if (shm >= 0) ::close(shm);
   }
   /// Kills the child's process group and reaps it: its wait status.
   int kill() {
@@ -216,7 +251,14 @@ std::unique_ptr<Host> spawnHost(const std::string& exe) {
   posix_spawnattr_t attr;
   posix_spawn_file_actions_init(&actions);
   posix_spawnattr_init(&attr);
+  const int shm = ::memfd_create("warpcheck-plugin-pixels", MFD_CLOEXEC);
+  if (shm < 0) {
+    ::close(sv[0]);
+    ::close(sv[1]);
+    throw RuntimeFailure(fmt::format("isolated plugin: memfd_create: {}", std::strerror(errno)));
+  }
   posix_spawn_file_actions_adddup2(&actions, sv[1], 0);  // dup2 clears close-on-exec
+  posix_spawn_file_actions_adddup2(&actions, shm, kSharedFd);
   // Its own process group (a hang is killed with everything the plugin started), default signal
   // dispositions and an empty mask, as for --command programs.
   sigset_t all, none;
@@ -234,6 +276,7 @@ std::unique_ptr<Host> spawnHost(const std::string& exe) {
   posix_spawn_file_actions_destroy(&actions);
   posix_spawnattr_destroy(&attr);
   ::close(sv[1]);
+  host->shm = shm;
   if (rc != 0) {
     ::close(sv[0]);
     throw RuntimeFailure(
@@ -294,6 +337,15 @@ class IsolatedPluginWarp : public Warp {
       io = sendMessage(host->fd, prepareMessage_, deadline);
     host->prepared = true;
     std::string reply;
+    const size_t pixelCount = size_t(in.intrinsics.pixelCount());
+    if (!host->pixels.reserve(host->shm, pixelCount * kFloatsPerPixel * sizeof(float), true)) {
+      throw RuntimeFailure(fmt::format("isolated plugin: cannot map {} bytes of shared memory: {}",
+                                       pixelCount * kFloatsPerPixel * sizeof(float),
+                                       std::strerror(errno)));
+    }
+    float* shared = host->pixels.data();
+    std::copy(in.baseRgb.begin(), in.baseRgb.end(), shared);
+    std::copy(in.baseDepth.begin(), in.baseDepth.end(), shared + 3 * pixelCount);
     if (io == Io::kOk) io = sendMessage(host->fd, request(in), deadline);
     if (io == Io::kOk) io = recvMessage(host->fd, reply, deadline);
     if (io == Io::kTimedOut) {
@@ -312,7 +364,7 @@ class IsolatedPluginWarp : public Warp {
                                 who, endText(status));
       return out;
     }
-    out = decode(reply);
+    out = decode(reply, shared + 4 * pixelCount, pixelCount);
     release(std::move(host));
     return out;
   }
@@ -387,24 +439,32 @@ class IsolatedPluginWarp : public Warp {
     w.put(in.intrinsics.fx).put(in.intrinsics.fy).put(in.intrinsics.cx).put(in.intrinsics.cy);
     w.put(in.worldFromBase).put(in.worldFromTarget);
     for (int i = 0; i < 6; ++i) w.put(in.p[i]);
-    w.floats(in.baseRgb).floats(in.baseDepth);
+    // The pixels are in shared memory: only whether there is colour.
+    w.put<uint8_t>(in.baseRgb.empty() ? 0 : 1);
     return w.bytes();
   }
 
-  static WarpOutput decode(const std::string& reply) {
+  /// The reply, with the output's floats read from `shared` (at most 4 per pixel).
+  static WarpOutput decode(const std::string& reply, const float* shared, size_t pixelCount) {
     Reader r(reply);
     WarpOutput out;
     out.status = WarpStatus(r.get<int32_t>());
     out.message = r.text();
     out.file = r.text();
     const auto width = r.get<int32_t>(), height = r.get<int32_t>(), channels = r.get<int32_t>();
-    if (r.get<uint8_t>()) {
-      out.image = WarpedImage{width, height, channels, r.floats()};
+    const bool image = r.get<uint8_t>() != 0;
+    const size_t n = size_t(std::max(width, 0)) * size_t(std::max(height, 0));
+    if (n > pixelCount || channels < 0 || channels > 4) {
+      throw RuntimeFailure("isolated plugin: an output larger than the shared buffer");
+    }
+    if (image) {
+      out.image = WarpedImage{width, height, channels,
+                              std::vector<float>(shared, shared + n * size_t(channels))};
     } else {
       out.flow.width = width;
       out.flow.height = height;
-      out.flow.u = r.floats();
-      out.flow.v = r.floats();
+      out.flow.u.assign(shared, shared + n);
+      out.flow.v.assign(shared + n, shared + 2 * n);
     }
     return out;
   }
@@ -416,8 +476,8 @@ class IsolatedPluginWarp : public Warp {
   mutable std::vector<std::unique_ptr<Host>> idle_;
 };
 
-/// The child's reply to one warp request.
-std::string warpReply(const Warp& warp, Reader& r) {
+/// The child's reply to one warp request; the pixels are in `pixels` (fd kSharedFd).
+std::string warpReply(const Warp& warp, Reader& r, SharedPixels& pixels) {
   WarpInput in;
   in.pairIndex = r.get<int32_t>();
   in.base = r.get<int32_t>();
@@ -431,18 +491,27 @@ std::string warpReply(const Warp& warp, Reader& r) {
   in.worldFromBase = r.get<glm::dmat4>();
   in.worldFromTarget = r.get<glm::dmat4>();
   for (int i = 0; i < 6; ++i) in.p[i] = r.get<double>();
-  const std::vector<float> rgb = r.floats(), depth = r.floats();
-  in.baseRgb = rgb;
-  in.baseDepth = depth;
+  const bool hasRgb = r.get<uint8_t>() != 0;
+  const size_t n = size_t(std::max(in.intrinsics.width, 0)) * size_t(std::max(in.intrinsics.height, 0));
+  if (!pixels.reserve(kSharedFd, n * kFloatsPerPixel * sizeof(float), false)) {
+    throw RuntimeFailure("isolated plugin: cannot map the shared pixels");
+  }
+  float* shared = pixels.data();
+  if (hasRgb) in.baseRgb = std::span<const float>(shared, 3 * n);
+  in.baseDepth = std::span<const float>(shared + 3 * n, n);
   const WarpOutput out = warp.warp(in);
+  float* output = shared + 4 * n;
   Writer w;
   w.put<int32_t>(int32_t(out.status)).text(out.message).text(out.file);
   if (warp.product() == WarpProduct::kImage) {
     w.put<int32_t>(out.image.width).put<int32_t>(out.image.height).put<int32_t>(out.image.channels);
-    w.put<uint8_t>(1).floats(out.image.pixels);
+    w.put<uint8_t>(1);
+    std::copy(out.image.pixels.begin(), out.image.pixels.end(), output);
   } else {
     w.put<int32_t>(out.flow.width).put<int32_t>(out.flow.height).put<int32_t>(2);
-    w.put<uint8_t>(0).floats(out.flow.u).floats(out.flow.v);
+    w.put<uint8_t>(0);
+    std::copy(out.flow.u.begin(), out.flow.u.end(), output);
+    std::copy(out.flow.v.begin(), out.flow.v.end(), output + out.flow.u.size());
   }
   return w.bytes();
 }
@@ -454,6 +523,7 @@ std::unique_ptr<Warp> makeIsolatedPluginWarp(const IsolatedPluginOptions& option
 }
 
 int runPluginHost(int fd) {
+  SharedPixels pixels;  // unmapped after the plugin is destroyed
   std::unique_ptr<Warp> warp;
   std::string message;
   while (recvMessage(fd, message, kNoDeadline) == Io::kOk) {
@@ -478,7 +548,7 @@ int runPluginHost(int fd) {
       for (DatasetFrame& f : dataset.frames) f.timeS = r.get<double>();
       warp->prepare(dataset);
     } else if (type == 'W' && warp) {
-      if (sendMessage(fd, warpReply(*warp, r), kNoDeadline) != Io::kOk) return 3;
+      if (sendMessage(fd, warpReply(*warp, r, pixels), kNoDeadline) != Io::kOk) return 3;
     } else {
       return 3;
     }
