@@ -131,7 +131,7 @@ def test_mask_values_are_checked_before_the_conversion_to_uint8(value, shown):
 def test_ctrl_c_stops_a_long_render_between_tiles(scene, cameras):
     # Issue 25 item 19: SIGINT raised KeyboardInterrupt only when render() returned. A render 25
     # times the size of a timed one is interrupted 0.2 s in: it must stop long before it would
-    # end (a few small-render times), with KeyboardInterrupt.
+    # end, with KeyboardInterrupt.
     import os
     import signal
     import threading
@@ -155,4 +155,6 @@ def test_ctrl_c_stops_a_long_render_between_tiles(scene, cameras):
     finally:
         timer.cancel()
     elapsed = time.monotonic() - start
-    assert elapsed < 0.2 + 0.5 + 3 * small, (elapsed, small)
+    # The frame's 200 MB are allocated before the first tile: allow that, yet far less than the
+    # whole render (>= 25 small renders).
+    assert elapsed < 0.5 + 10 * small, (elapsed, small)
