@@ -23,6 +23,7 @@ constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
 std::atomic<bool> gInstalled{false};
 std::atomic<bool> gRequested{false};
 std::atomic<void (*)()> gHook{nullptr};
+std::atomic<void (*)()> gThreadHook{nullptr};
 int gWake[2] = {-1, -1};  ///< the handler writes the signal number; the cleanup thread reads it
 
 /// The registered paths, in order of registration (removed newest first).
@@ -69,6 +70,7 @@ void cleanupThread() {
   }
   // Programs started between the handler's kill and now: the hook once more.
   if (void (*hook)() = gHook.load()) hook();
+  if (void (*hook)() = gThreadHook.load()) hook();
   struct sigaction dfl{};
   dfl.sa_handler = SIG_DFL;
   sigemptyset(&dfl.sa_mask);
@@ -101,6 +103,8 @@ void installTerminationCleanup() {
 bool terminationRequested() { return gRequested.load(); }
 
 void setTerminationSignalHook(void (*hook)()) { gHook.store(hook); }
+
+void setTerminationThreadHook(void (*hook)()) { gThreadHook.store(hook); }
 
 RemoveOnTermination::RemoveOnTermination(std::string path) : path_(std::move(path)) {
   const std::lock_guard lock(registryMutex());

@@ -22,6 +22,9 @@ bool terminationRequested();
 
 /// An async-signal-safe function the handler calls first (at most one; nullptr to clear).
 void setTerminationSignalHook(void (*hook)());
+/// A function the cleanup thread calls after removing the paths, before the process ends (at
+/// most one; need not be async-signal-safe).
+void setTerminationThreadHook(void (*hook)());
 
 /// Registers `path` (a file or directory tree) for removal on termination while alive.
 class RemoveOnTermination {

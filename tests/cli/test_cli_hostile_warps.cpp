@@ -271,6 +271,27 @@ TEST_F(CliHostileWarpsTest, ATerminationSignalLeavesNoTemporaryOrStagingDirector
   }
 }
 
+// Item 12: a daemon a program started in a new session (setsid) outlived warpcheck. warpcheck
+// is a subreaper now: the daemon re-parents to it and is killed when the run ends.
+TEST_F(CliHostileWarpsTest, ADaemonAProgramStartsInANewSessionEndsWithTheRun) {
+  const std::string pidFile = path("daemon.pid");
+  const std::string script = write(
+      "daemon.sh", "if [ $1 = 000000-000001 ]; then setsid sh -c 'echo $$ > " + pidFile +
+                       "; exec sleep 60' </dev/null >/dev/null 2>&1 &\n"
+                       "  while [ ! -s " + pidFile + " ]; do sleep 0.05; done; fi\nexit 1\n");
+  const RunResult r = validate("--command 'sh " + script + " {pair}' --jobs 1", path("out"));
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  ASSERT_TRUE(fs::exists(pidFile));
+  const pid_t daemon = std::stoi(test::readText(pidFile));
+  bool gone = false;
+  for (int i = 0; i < 100 && !gone; ++i) {
+    gone = ::kill(daemon, 0) != 0;
+    if (!gone) ::usleep(20000);
+  }
+  if (!gone) ::kill(daemon, SIGKILL);  // leave nothing behind either way
+  EXPECT_TRUE(gone) << "the daemon " << daemon << " outlived warpcheck";
+}
+
 // Item 14: a second run into the same OUT removed the first one's staging directory.
 TEST_F(CliHostileWarpsTest, ASecondRunIntoTheSameOutIsExitThreeNamingTheFirst) {
   const std::string started = path("started");

@@ -6,6 +6,7 @@
 #include <spawn.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -26,6 +27,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 extern char** environ;
@@ -132,6 +134,37 @@ void killLiveGroups() {
   for (std::atomic<pid_t>& slot : gLiveGroups) {
     const pid_t group = slot.load(std::memory_order_relaxed);
     if (group > 0) ::kill(-group, SIGKILL);
+  }
+}
+
+/// Set by killProgramsOnTermination: warpcheck is a subreaper (PR_SET_CHILD_SUBREAPER), so a
+/// daemon a program started in a new session re-parents to warpcheck instead of init.
+std::atomic<bool> gSubreaper{false};
+
+/// Kills and reaps the processes that re-parented to warpcheck (issue 25 item 12): called when
+/// no program runs any more (the end of the run, or a termination signal), so every child left
+/// is one a program abandoned.
+void killAdoptedChildren() {
+  if (!gSubreaper.load()) return;
+  const pid_t self = ::getpid();
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator("/proc", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.empty() || !std::all_of(name.begin(), name.end(), ::isdigit)) continue;
+    std::ifstream stat(e.path() / "stat");
+    std::string text;
+    std::getline(stat, text);
+    const size_t close = text.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream fields(text.substr(close + 2));
+    std::string state;
+    long ppid = 0;
+    fields >> state >> ppid;
+    if (ppid != long(self)) continue;
+    const pid_t child = pid_t(std::stol(name));
+    ::kill(child, SIGKILL);
+    while (::waitpid(child, nullptr, 0) < 0 && errno == EINTR) {
+    }
   }
 }
 
@@ -333,6 +366,7 @@ class SubprocessWarp : public Warp {
   }
 
   ~SubprocessWarp() override {
+    killAdoptedChildren();  // daemons the programs left behind
     if (!tempDir_.empty()) {
       std::error_code ec;
       fs::remove_all(tempDir_, ec);
@@ -654,7 +688,9 @@ std::unique_ptr<Warp> makeSubprocessWarp(const SubprocessWarpOptions& options) {
 
 void killProgramsOnTermination() {
   setTerminationSignalHook(killLiveGroups);
+  setTerminationThreadHook(killAdoptedChildren);
   installTerminationCleanup();
+  if (::prctl(PR_SET_CHILD_SUBREAPER, 1) == 0) gSubreaper = true;
 }
 
 }  // namespace warpcheck
