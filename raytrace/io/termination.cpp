@@ -1,13 +1,12 @@
-#include <warpcheck/raytrace/io/termination.h>
-
 #include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
+#include <warpcheck/raytrace/io/termination.h>
 
 #include <atomic>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <filesystem>
 #include <iterator>
 #include <list>
@@ -71,7 +70,7 @@ void cleanupThread() {
   // Programs started between the handler's kill and now: the hook once more.
   if (void (*hook)() = gHook.load()) hook();
   if (void (*hook)() = gThreadHook.load()) hook();
-  struct sigaction dfl{};
+  struct sigaction dfl {};
   dfl.sa_handler = SIG_DFL;
   sigemptyset(&dfl.sa_mask);
   ::sigaction(sig, &dfl, nullptr);
@@ -89,11 +88,11 @@ void installTerminationCleanup() {
   if (gInstalled.exchange(true)) return;
   if (::pipe2(gWake, O_CLOEXEC) != 0) return;
   std::thread(cleanupThread).detach();
-  struct sigaction action{};
+  struct sigaction action {};
   action.sa_handler = onSignal;
   sigemptyset(&action.sa_mask);
   for (const int sig : kSignals) {
-    struct sigaction previous{};
+    struct sigaction previous {};
     ::sigaction(sig, &action, &previous);
     // `nohup warpcheck …` asked for SIGHUP to be ignored: it stays ignored.
     if (sig == SIGHUP && previous.sa_handler == SIG_IGN) ::sigaction(sig, &previous, nullptr);

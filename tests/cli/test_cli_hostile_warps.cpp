@@ -99,9 +99,8 @@ class CliHostileWarpsTest : public test::ScratchDirTest {
                               dir_, 120);
   }
   RunResult plugin(const std::string& config, const std::string& out) const {
-    return validate(fmt::format("--plugin '{}' --plugin-config '{}'", WARPCHECK_HOSTILE_PLUGIN,
-                                config),
-                    out);
+    return validate(
+        fmt::format("--plugin '{}' --plugin-config '{}'", WARPCHECK_HOSTILE_PLUGIN, config), out);
   }
   static nlohmann::json results(const std::string& out) {
     return nlohmann::json::parse(test::readText(out + "/results.json"));
@@ -138,9 +137,9 @@ TEST_F(CliHostileWarpsTest, PluginWrittenSizesAreCheckedBeforeUseAndFailThePair)
     const std::string message = j.at("pairs").at(3).at("message");
     std::string shown = size;
     shown.replace(shown.find(','), 1, "x");
-    EXPECT_NE(message.find("set warpcheck_output to " + shown +
-                           " but the dataset's frames are 64x48"),
-              std::string::npos)
+    EXPECT_NE(
+        message.find("set warpcheck_output to " + shown + " but the dataset's frames are 64x48"),
+        std::string::npos)
         << message;
     EXPECT_NE(message.find("on pair 000003-000004"), std::string::npos) << message;
   }
@@ -180,10 +179,9 @@ TEST_F(CliHostileWarpsTest, AFifoAsPluginIsRefusedLikeEveryInput) {
 // Item 4: the 400-byte cut of a stderr line split "é" after 399 bytes, and a program's
 // non-UTF-8 or control bytes ended the whole run.
 TEST_F(CliHostileWarpsTest, ProgramStderrIsCutOnCharacterBoundariesAndCleaned) {
-  const std::string script = write(
-      "noisy.sh",
-      "printf '%0399d\\303\\251tail\\n' 0 | tr 0 a >&2\n"
-      "printf 'caf\\351 \\033[2J\\rline\\000end\\n' >&2\nexit 1\n");
+  const std::string script = write("noisy.sh",
+                                   "printf '%0399d\\303\\251tail\\n' 0 | tr 0 a >&2\n"
+                                   "printf 'caf\\351 \\033[2J\\rline\\000end\\n' >&2\nexit 1\n");
   const RunResult r = validate("--command 'sh " + script + "'", path("out"));
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const std::string text = test::readText(path("out/results.json"));
@@ -197,9 +195,10 @@ TEST_F(CliHostileWarpsTest, ProgramStderrIsCutOnCharacterBoundariesAndCleaned) {
 // Item 10: the random temporary directory reached results.json through {target_json} (only
 // {out} was replaced), so two runs of the same program differed.
 TEST_F(CliHostileWarpsTest, TemporaryPathsNeverReachStoredMessages) {
-  const std::string script = write(
-      "paths.sh", "echo \"json $1\" >&2; echo \"dir $(dirname \"$1\")\" >&2; echo \"out $2\" >&2; "
-                  "exit 3\n");
+  const std::string script =
+      write("paths.sh",
+            "echo \"json $1\" >&2; echo \"dir $(dirname \"$1\")\" >&2; echo \"out $2\" >&2; "
+            "exit 3\n");
   const std::string command = "--command 'sh " + script + " {target_json} {out}'";
   ASSERT_EQ(validate(command, path("a")).exitCode, 0);
   ASSERT_EQ(validate(command, path("b")).exitCode, 0);
@@ -212,10 +211,10 @@ TEST_F(CliHostileWarpsTest, TemporaryPathsNeverReachStoredMessages) {
 
 // Item 11: --threads 1 with --jobs 3 printed TBB's "workers limited to 0" warning.
 TEST_F(CliHostileWarpsTest, JobsAboveAnExplicitThreadsLimitAreSilent) {
-  const RunResult r = test::runWarpcheck("--threads 1 validate '" + datasetDir() +
-                                             "' --command 'true {out}' --jobs 3 --out '" +
-                                             path("out") + "'",
-                                         dir_, 120);
+  const RunResult r =
+      test::runWarpcheck("--threads 1 validate '" + datasetDir() +
+                             "' --command 'true {out}' --jobs 3 --out '" + path("out") + "'",
+                         dir_, 120);
   ASSERT_EQ(r.exitCode, 0) << r.err;
   EXPECT_EQ(r.err.find("TBB"), std::string::npos) << r.err;
   EXPECT_EQ(r.err, "");
@@ -251,8 +250,8 @@ TEST_F(CliHostileWarpsTest, ATerminationSignalLeavesNoTemporaryOrStagingDirector
     fs::remove(started);
     const std::string old = std::getenv("TMPDIR") ? std::getenv("TMPDIR") : "";
     ::setenv("TMPDIR", tmp.c_str(), 1);
-    const pid_t pid = test::spawnWarpcheck({"validate", datasetDir(), "--command",
-                                            "sh " + script, "--jobs", "1", "--out", path("out")});
+    const pid_t pid = test::spawnWarpcheck({"validate", datasetDir(), "--command", "sh " + script,
+                                            "--jobs", "1", "--out", path("out")});
     if (old.empty()) {
       ::unsetenv("TMPDIR");
     } else {
@@ -275,10 +274,11 @@ TEST_F(CliHostileWarpsTest, ATerminationSignalLeavesNoTemporaryOrStagingDirector
 // is a subreaper now: the daemon re-parents to it and is killed when the run ends.
 TEST_F(CliHostileWarpsTest, ADaemonAProgramStartsInANewSessionEndsWithTheRun) {
   const std::string pidFile = path("daemon.pid");
-  const std::string script = write(
-      "daemon.sh", "if [ $1 = 000000-000001 ]; then setsid sh -c 'echo $$ > " + pidFile +
-                       "; exec sleep 60' </dev/null >/dev/null 2>&1 &\n"
-                       "  while [ ! -s " + pidFile + " ]; do sleep 0.05; done; fi\nexit 1\n");
+  const std::string script =
+      write("daemon.sh", "if [ $1 = 000000-000001 ]; then setsid sh -c 'echo $$ > " + pidFile +
+                             "; exec sleep 60' </dev/null >/dev/null 2>&1 &\n"
+                             "  while [ ! -s " +
+                             pidFile + " ]; do sleep 0.05; done; fi\nexit 1\n");
   const RunResult r = validate("--command 'sh " + script + " {pair}' --jobs 1", path("out"));
   ASSERT_EQ(r.exitCode, 0) << r.err;
   ASSERT_TRUE(fs::exists(pidFile));
@@ -357,17 +357,15 @@ TEST_F(CliHostileWarpsTest, ADatasetWithANulInAFileNameOrWithoutPairsIsExitTwo) 
   const RunResult nul = test::runWarpcheck(
       "validate '" + path("nul") + "' --model di --out '" + path("o1") + "'", dir_, 120);
   EXPECT_EQ(nul.exitCode, 2) << nul.err;
-  EXPECT_NE(nul.err.find("/frames/0/image: holds a NUL character"), std::string::npos)
-      << nul.err;
+  EXPECT_NE(nul.err.find("/frames/0/image: holds a NUL character"), std::string::npos) << nul.err;
 
   fs::copy(datasetDir(), dir_ / "none", fs::copy_options::recursive);
   j = nlohmann::json::parse(test::readText(dir_ / "none/dataset.json"));
   j["pairs"] = nlohmann::json::array();
   test::writeText(dir_ / "none/dataset.json", j.dump(1));
-  const RunResult none =
-      test::runWarpcheck("validate '" + path("none") + "' --model di --require-all --out '" +
-                             path("o2") + "'",
-                         dir_, 120);
+  const RunResult none = test::runWarpcheck(
+      "validate '" + path("none") + "' --model di --require-all --out '" + path("o2") + "'", dir_,
+      120);
   EXPECT_EQ(none.exitCode, 2) << none.err;
   EXPECT_NE(none.err.find("dataset.json: /pairs: is empty"), std::string::npos) << none.err;
   EXPECT_FALSE(fs::exists(path("o1")));
@@ -382,8 +380,9 @@ TEST_F(CliHostileWarpsTest, AnIsolatedPluginsCrashExitOrHangFailsThatPairOnly) {
     const char* status;
     const char* message;
   } cases[] = {
-      {"crash-pair=1", "failed", "the isolated plugin process was killed by signal 11 (SEGV) during "
-                                 "warpcheck_plugin_warp"},
+      {"crash-pair=1", "failed",
+       "the isolated plugin process was killed by signal 11 (SEGV) during "
+       "warpcheck_plugin_warp"},
       {"exit-pair=2", "failed", "the isolated plugin process exited with status 0 during"},
       {"hang-pair=3", "timeout", "warpcheck_plugin_warp ran longer than --timeout-s 1"},
   };
@@ -403,8 +402,9 @@ TEST_F(CliHostileWarpsTest, AnIsolatedPluginsCrashExitOrHangFailsThatPairOnly) {
     EXPECT_EQ(statuses(j), expected) << c.config;
     const std::string message = j.at("pairs").at(bad).at("message");
     EXPECT_NE(message.find(c.message), std::string::npos) << message;
-    EXPECT_NE(message.find(fmt::format("on pair {:06d}-", j.at("pairs").at(bad).at("base").get<int>())),
-              std::string::npos)
+    EXPECT_NE(
+        message.find(fmt::format("on pair {:06d}-", j.at("pairs").at(bad).at("base").get<int>())),
+        std::string::npos)
         << message;
   }
 }

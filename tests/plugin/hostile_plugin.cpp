@@ -8,9 +8,8 @@
 //   crash-pair=N     raises SIGSEGV on pair index N (the others: no estimate);
 //   exit-pair=N      calls exit(0) on pair index N;
 //   hang-pair=N      sleeps forever on pair index N.
-#include <warpcheck/validate/warps/warp_plugin.h>
-
 #include <unistd.h>
+#include <warpcheck/validate/warps/warp_plugin.h>
 
 #include <csignal>
 #include <cstdio>

@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
@@ -6,7 +7,6 @@
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
-#include <fmt/format.h>
 #include <warpcheck/flow/dataset.h>
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/validate/warps/isolated_plugin_warp.h>
@@ -15,8 +15,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -279,9 +279,8 @@ std::unique_ptr<Host> spawnHost(const std::string& exe) {
   host->shm = shm;
   if (rc != 0) {
     ::close(sv[0]);
-    throw RuntimeFailure(
-        fmt::format("isolated plugin: cannot start {} {}: {}", exe, kPluginHostCommand,
-                    std::strerror(rc)));
+    throw RuntimeFailure(fmt::format("isolated plugin: cannot start {} {}: {}", exe,
+                                     kPluginHostCommand, std::strerror(rc)));
   }
   host->fd = sv[0];
   host->live = std::make_unique<LiveGroup>(host->pid);
@@ -351,17 +350,19 @@ class IsolatedPluginWarp : public Warp {
     if (io == Io::kTimedOut) {
       host->kill();
       out.status = WarpStatus::kTimeout;
-      out.message = fmt::format("{}: warpcheck_plugin_warp ran longer than --timeout-s {}; its "
-                                "isolated process was killed with its process group",
-                                who, options_.timeoutS);
+      out.message = fmt::format(
+          "{}: warpcheck_plugin_warp ran longer than --timeout-s {}; its "
+          "isolated process was killed with its process group",
+          who, options_.timeoutS);
       return out;
     }
     if (io == Io::kClosed) {
       const int status = host->kill();
       out.status = WarpStatus::kFailed;
-      out.message = fmt::format("{}: the isolated plugin process {} during "
-                                "warpcheck_plugin_warp (a new one serves the next pair)",
-                                who, endText(status));
+      out.message = fmt::format(
+          "{}: the isolated plugin process {} during "
+          "warpcheck_plugin_warp (a new one serves the next pair)",
+          who, endText(status));
       return out;
     }
     out = decode(reply, shared + 4 * pixelCount, pixelCount);
@@ -389,9 +390,10 @@ class IsolatedPluginWarp : public Warp {
           io == Io::kTimedOut
               ? fmt::format("loading the plugin in its isolated process took longer than {} s",
                             loadS)
-              : fmt::format("the isolated plugin process {} while loading the plugin (dlopen "
-                            "or warpcheck_plugin_create)",
-                            endText(host->kill()));
+              : fmt::format(
+                    "the isolated plugin process {} while loading the plugin (dlopen "
+                    "or warpcheck_plugin_create)",
+                    endText(host->kill()));
       if (io == Io::kTimedOut) host->kill();
       if (!first) return nullptr;
       throw InputError(options_.library, kFlag, what);
@@ -492,7 +494,8 @@ std::string warpReply(const Warp& warp, Reader& r, SharedPixels& pixels) {
   in.worldFromTarget = r.get<glm::dmat4>();
   for (int i = 0; i < 6; ++i) in.p[i] = r.get<double>();
   const bool hasRgb = r.get<uint8_t>() != 0;
-  const size_t n = size_t(std::max(in.intrinsics.width, 0)) * size_t(std::max(in.intrinsics.height, 0));
+  const size_t n =
+      size_t(std::max(in.intrinsics.width, 0)) * size_t(std::max(in.intrinsics.height, 0));
   if (!pixels.reserve(kSharedFd, n * kFloatsPerPixel * sizeof(float), false)) {
     throw RuntimeFailure("isolated plugin: cannot map the shared pixels");
   }

@@ -14,10 +14,10 @@ TEST(ForeignText, ValidUtf8IsKeptAndEveryInvalidByteBecomesOneReplacement) {
   const std::string valid = "a é € 𝄞 z";
   EXPECT_EQ(validUtf8(valid), valid);
   EXPECT_EQ(validUtf8("caf\xe9"), "caf" + kFffd);
-  EXPECT_EQ(validUtf8("\xc0\xaf"), kFffd + kFffd);          // overlong '/'
-  EXPECT_EQ(validUtf8("\xed\xa0\x80"), kFffd + kFffd + kFffd);  // a surrogate
+  EXPECT_EQ(validUtf8("\xc0\xaf"), kFffd + kFffd);                          // overlong '/'
+  EXPECT_EQ(validUtf8("\xed\xa0\x80"), kFffd + kFffd + kFffd);              // a surrogate
   EXPECT_EQ(validUtf8("\xf4\x90\x80\x80"), kFffd + kFffd + kFffd + kFffd);  // above U+10FFFF
-  EXPECT_EQ(validUtf8("\xe2\x82"), kFffd + kFffd);          // truncated €
+  EXPECT_EQ(validUtf8("\xe2\x82"), kFffd + kFffd);                          // truncated €
   for (const std::string s : {"caf\xe9", "\xff\xfe", "x\xe2\x82"}) {
     EXPECT_NO_THROW(nlohmann::json(validUtf8(s)).dump()) << s;
   }
@@ -25,8 +25,10 @@ TEST(ForeignText, ValidUtf8IsKeptAndEveryInvalidByteBecomesOneReplacement) {
 
 TEST(ForeignText, ControlCharactersAreDroppedButNewlinesAndTabsKept) {
   EXPECT_EQ(foreignText(std::string("a\0b\rc\x1b[2Jd\x7f\te\nf", 16)), "abc[2Jd\te\nf");
-  EXPECT_EQ(foreignText("x\xc2\x9b" "31m"), "x31m");  // 8-bit CSI (U+009B)
-  EXPECT_EQ(foreignText("\xc2\xa0"), "\xc2\xa0");     // U+00A0 is not a control
+  EXPECT_EQ(foreignText("x\xc2\x9b"
+                        "31m"),
+            "x31m");                               // 8-bit CSI (U+009B)
+  EXPECT_EQ(foreignText("\xc2\xa0"), "\xc2\xa0");  // U+00A0 is not a control
 }
 
 TEST(ForeignText, CutsNeverSplitACharacter) {
