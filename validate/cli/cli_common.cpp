@@ -1,6 +1,7 @@
 #include "cli_common.h"
 
 #include <fmt/format.h>
+#include <warpcheck/raytrace/io/foreign_text.h>
 #include <warpcheck/raytrace/io/atomic_file.h>
 #include <warpcheck/raytrace/io/file_extension.h>
 #include <warpcheck/raytrace/io/input_error.h>
@@ -30,7 +31,7 @@ void requireDistinctOutputs(const std::string& a, const char* flagA, const std::
 }
 
 void reportOutput(const std::string& path) {
-  fmt::print("wrote {}\n", path);
+  fmt::print("wrote {}\n", foreignText(path));  // a path may hold any bytes
   std::fflush(stdout);
 }
 

@@ -209,7 +209,7 @@ void runValidate(const ValidateArgs& args) {
                  "warpcheck: validation failed: --require-all: {} missing, {} failed, {} "
                  "timeout; first {:06d}-{:06d} {}: {}\n",
                  result.missing, result.failed, result.timeout, p.base, p.target,
-                 warpStatusName(p.status), oneLine(p.message));
+                 warpStatusName(p.status), oneLine(foreignText(p.message)));
       break;
     }
     throw cli::ExitWithStatus(kExitValidationFailed);
