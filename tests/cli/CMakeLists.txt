@@ -13,3 +13,8 @@ add_dependencies(test_cli_validate_adapters warpcheck_example_plugin warpcheck_p
                  warpcheck_plugin_missing_warp)
 warpcheck_test(test_cli_image_reader warpcheck::report test_cli_image_reader.cpp)
 warpcheck_test(test_cli_dataset_copy warpcheck::report test_cli_dataset_copy.cpp)
+warpcheck_test(test_cli_hostile_warps warpcheck::report test_cli_hostile_warps.cpp)
+target_compile_definitions(test_cli_hostile_warps PRIVATE
+  WARPCHECK_HOSTILE_PLUGIN="$<TARGET_FILE:warpcheck_plugin_hostile>"
+  WARPCHECK_EXAMPLE_PLUGIN="$<TARGET_FILE:warpcheck_example_plugin>")
+add_dependencies(test_cli_hostile_warps warpcheck_plugin_hostile warpcheck_example_plugin)

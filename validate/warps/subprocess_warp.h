@@ -2,43 +2,19 @@
 /// `warpcheck validate --command 'prog {base_exr} {target_json} {out}'` (docs/validate-your-warp.md
 /// "A program in any language"): a warp written in any language, run once per pair as a child
 /// process, as an adapter over `Warp` (validate/warps/warp.h).
-///
-/// The command string is split into arguments by warpcheck itself, never by a shell (a shell
-/// runs only when the user writes one, `sh -c '…'`). The rule, a subset of the POSIX shell's:
-///   - words are separated by unquoted blanks (space, tab, newline);
-///   - '…' quotes everything up to the next ' literally;
-///   - "…" quotes up to the next unescaped "; inside, a backslash escapes only " and \ ;
-///   - outside quotes, a backslash makes the next character literal;
-///   - no globbing, no variables, no command substitution, no redirection: `*`, `$`, `|`, `>`
-///     are ordinary characters.
-/// wordexp(3) with WRDE_NOCMD was not used: it still expands variables, `~` and globs, so the
-/// arguments a program gets would depend on the environment and on the files present.
-///
-/// After splitting, placeholders are replaced inside every word (quoted or not), so a path with
-/// blanks stays one argument: {base_exr} {target_json} {out} {base} {target} {pair} {dataset}
-/// (kCommandPlaceholders). `{{` and `}}` are literal braces; any other `{…}` or a lone brace is an
-/// InputError (exit 2) naming it.
+/// Its command words: command_words.h.
+#include <warpcheck/validate/warps/command_words.h>
 #include <warpcheck/validate/warps/warp.h>
 
+#include <sys/types.h>
+
+#include <atomic>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace warpcheck {
-
-/// The placeholders of a command, in the order documented.
-inline constexpr const char* kCommandPlaceholders[] = {"base_exr", "target_json", "out",    "base",
-                                                       "target",   "pair",        "dataset"};
-
-/// The words of `command` by the rule above. InputError naming `--command` for an unterminated
-/// quote, a trailing backslash or an empty command.
-std::vector<std::string> splitCommandLine(const std::string& command);
-
-/// `word` with its placeholders replaced by `values` (name → text). InputError naming
-/// `--command` for a name not in kCommandPlaceholders or a lone brace.
-std::string expandPlaceholders(const std::string& word,
-                               const std::map<std::string, std::string>& values);
 
 /// The `{target_json}` document of pair `pairIndex` (contract, docs/design.md §5): exactly the
 /// keys base, target, intrinsics {width, height, fx, fy, cx, cy}, world_from_base and
@@ -64,12 +40,30 @@ inline constexpr size_t kStderrLineBytes = 400;
 ProgramRun runProgram(const std::vector<std::string>& argv, double timeoutS);
 
 /// For the command line: on SIGINT, SIGTERM or SIGHUP, kill the process groups of the programs
-/// runProgram is running, then end as that signal would have (the previous disposition is
-/// restored and the signal raised again). The programs run in their own process groups so that
+/// runProgram is running, remove the temporary directories and staging directories
+/// (raytrace/io/termination.h), then end as that signal would have (default action, signal
+/// raised again). No program is started once such a signal arrived. The programs run in their
+/// own process groups so that
 /// a timeout can kill what they started — which also keeps a terminal's Ctrl-C, sent to
 /// warpcheck's group, from reaching them. Idempotent. The library never installs it itself: a
 /// host embedding warpcheck (Python) keeps its own handlers.
 void killProgramsOnTermination();
+
+/// Holds a running process group (a program's, an isolated plugin's) in the set the termination
+/// hook of killProgramsOnTermination kills, until release(). release() must come after the
+/// group was killed and before its leader is reaped, so that the hook never signals a group id
+/// the system may have given to someone else.
+class LiveGroup {
+ public:
+  explicit LiveGroup(pid_t group);
+  void release();
+  ~LiveGroup() { release(); }
+  LiveGroup(const LiveGroup&) = delete;
+  LiveGroup& operator=(const LiveGroup&) = delete;
+
+ private:
+  std::atomic<pid_t>* slot_ = nullptr;
+};
 
 struct SubprocessWarpOptions {
   std::string command;  ///< the --command string
