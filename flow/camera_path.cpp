@@ -8,6 +8,7 @@
 
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/io/strict_json.h>
+#include <warpcheck/raytrace/scene/scene.h>
 
 namespace warpcheck {
 
@@ -88,7 +89,9 @@ glm::dmat4 parseStart(JsonObject& s, const TerrainHeightFn& terrainHeight) {
     }
     const double agl = s.number("altitude_agl_m", Range::nonNegative());
     if (!terrainHeight) {
-      s.fail("altitude_agl_m", "needs a scene to resolve the terrain height (none was given)");
+      s.fail("altitude_agl_m",
+             "needs a scene with a terrain to resolve the height above ground (none was given, "
+             "or the scene has no terrain: give a 3D \"position_m\" [x, y, z] instead)");
     }
     const double ground = terrainHeight(p.x, p.y);
     if (!std::isfinite(ground)) {
@@ -237,6 +240,11 @@ CameraPath loadCameraPath(const std::string& path, const TerrainHeightFn& terrai
 Motion relativeMotion(const CameraPath& path, int base, int target) {
   return motionFromTransform(
       targetFromBase(path.worldFromCamera.at(size_t(base)), path.worldFromCamera.at(size_t(target))));
+}
+
+TerrainHeightFn terrainHeightOf(const Scene& scene) {
+  if (!scene.hasTerrain()) return {};
+  return [&scene](double x, double y) { return scene.terrainHeight(x, y); };
 }
 
 }  // namespace warpcheck

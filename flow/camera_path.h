@@ -60,6 +60,12 @@ struct CameraPath {
 /// Signature of the terrain height used for "altitude_agl_m" (pass Scene::terrainHeight).
 using TerrainHeightFn = std::function<double(double x, double y)>;
 
+class Scene;
+/// The scene's terrain height for loadCameraPath, or an empty function when the scene has no
+/// terrain (a path over such a scene must give 3D positions or poses; "altitude_agl_m" is
+/// then an InputError saying so).
+TerrainHeightFn terrainHeightOf(const Scene& scene);
+
 /// Loads and strictly validates a camera path file. `terrainHeight` resolves
 /// "altitude_agl_m"; it may be empty when the file gives 3D positions or poses. Unknown keys,
 /// wrong types, non-finite or out-of-range values, both unit variants of one DOF, ramps that

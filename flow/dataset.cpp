@@ -123,6 +123,7 @@ class DatasetWriter {
         if (name == "lf") evaluate(*lf, p, field);
         if (name == "lf-incremental") lfIncremental->next(field);
       }
+      content_.object.assign(baseFrame.object.begin(), baseFrame.object.end());
       content_.base = base;
       content_.target = target;
       content_.p = p.p;

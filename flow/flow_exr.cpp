@@ -72,6 +72,14 @@ std::vector<std::string> listModels(const ExrReader& exr) {
   return models;
 }
 
+/// The object channel of a field without one: 0xFFFFFFFF where the mask says Sky, else 0.
+std::vector<uint32_t> objectFromMask(const FlowField& gt) {
+  std::vector<uint32_t> object(gt.pixelCount(), 0u);
+  for (size_t k = 0; k < gt.mask.size(); ++k)
+    if (gt.mask[k] == uint8_t(PixelClass::Sky)) object[k] = 0xFFFFFFFFu;
+  return object;
+}
+
 }  // namespace
 
 void writeFlowExr(const std::string& path, const FlowExrContent& content, FlowExrMotion motion) {
@@ -95,6 +103,16 @@ void writeFlowExr(const std::string& path, const FlowExrContent& content, FlowEx
   if (!mask32.empty()) {
     channels.push_back({kMaskChannel, ExrSampleType::Uint, nullptr, mask32.data()});
   }
+  // Ground truth (with its motion) always carries `object`; a bare flow file only if given.
+  if (!content.object.empty() && content.object.size() != gt.pixelCount())
+    throw std::invalid_argument(fmt::format("{}: object channel has {} values for {} pixels", path,
+                                            content.object.size(), gt.pixelCount()));
+  const std::vector<uint32_t> derived =
+      content.object.empty() && motion == FlowExrMotion::Write ? objectFromMask(gt)
+                                                               : std::vector<uint32_t>{};
+  const uint32_t* object = content.object.empty() ? derived.data() : content.object.data();
+  if (!content.object.empty() || motion == FlowExrMotion::Write)
+    channels.push_back({kFlowObjectChannel, ExrSampleType::Uint, nullptr, object});
   std::set<std::string> seen;
   for (const auto& [model, field] : content.models) {
     checkModelName(model, path);
@@ -153,6 +171,11 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
   if (mask && (mask->type != ExrSampleType::Uint || mask->subsampled))
     throw InputError(path, std::string("channels/") + kMaskChannel,
                      "must be a full-resolution UINT channel");
+  const std::optional<ExrChannelInfo> object =
+      gtChannels ? exr.findChannel(kFlowObjectChannel) : std::nullopt;
+  if (object && (object->type != ExrSampleType::Uint || object->subsampled))
+    throw InputError(path, std::string("channels/") + kFlowObjectChannel,
+                     "must be a full-resolution UINT channel");
   std::vector<std::string> models;
   if (request.allModels) {
     models = listModels(exr);
@@ -170,6 +193,10 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
   if (mask) {
     mask32.assign(gt.pixelCount(), 0);
     channels.push_back({kMaskChannel, nullptr, mask32.data()});
+  }
+  if (object) {
+    content.object.assign(gt.pixelCount(), 0u);
+    channels.push_back({kFlowObjectChannel, nullptr, content.object.data()});
   }
   content.models.reserve(models.size());
   for (const std::string& m : models) {
@@ -190,6 +217,7 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
       gt.mask[k] = uint8_t(mask32[k]);
     }
   }
+  if (!object && gtChannels) content.object = objectFromMask(gt);
   return content;
 }
 

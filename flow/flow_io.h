@@ -31,6 +31,8 @@ namespace warpcheck {
 inline constexpr const char* kFlowChannelU = "flow.u";
 inline constexpr const char* kFlowChannelV = "flow.v";
 inline constexpr const char* kMaskChannel = "mask";
+/// `object` (UINT): the base pixel's object, as the frame EXR's (raytrace/io/exr_io.h).
+inline constexpr const char* kFlowObjectChannel = "object";
 
 /// Header attribute names of the flow EXR (same style as the frame EXR, raytrace/io/exr_io.h).
 /// p and p0 are the six motion parameters in docs/design.md §3 order (Tx, Ty, Tz, Ωx, Ωy, Ωz);
@@ -48,6 +50,11 @@ inline constexpr const char* kAttrVersion = "warpcheckVersion";  ///< string, WA
 /// Everything a flow EXR holds.
 struct FlowExrContent {
   FlowField gt;  ///< ground truth `flow.u`, `flow.v` and `mask` (mask channel only if non-empty)
+  /// `object`: the base pixel's object (Frame::object of the base frame: object index + 1, 0
+  /// terrain and trees, 0xFFFFFFFF sky), gt's size. writeFlowExr always writes it, from the
+  /// mask (Sky → 0xFFFFFFFF, else 0) when empty; readFlowExr fills it the same way when the
+  /// file has no such channel.
+  std::vector<uint32_t> object;
   /// Extra models, e.g. {"di", ...}, {"lf-incremental", ...}: channels `flow.<name>.u/.v`.
   /// Names are [A-Za-z0-9_-]+; each field has gt's size (its mask is not stored).
   std::vector<std::pair<std::string, FlowField>> models;

@@ -115,12 +115,20 @@ void checkFrameBuffers(const Frame& f, const FrameMetadata& meta) {
   if (!f.rgb.empty() && f.rgb.size() != 3 * n) bad("rgb buffer size is not 3 x width x height");
   if (!f.normal.empty() && f.normal.size() != 3 * n) bad("normal buffer size is not 3 x pixels");
   if (!f.geomId.empty() && f.geomId.size() != n) bad("geomId buffer size does not match");
+  if (!f.object.empty() && f.object.size() != n) bad("object buffer size does not match");
   if (meta.camera.intrinsics.width != f.width || meta.camera.intrinsics.height != f.height) {
     bad("frame size differs from the camera intrinsics");
   }
 }
 
 }  // namespace
+
+std::vector<uint32_t> objectFromDepth(std::span<const float> depth) {
+  std::vector<uint32_t> object(depth.size());
+  for (size_t k = 0; k < depth.size(); ++k)
+    object[k] = depth[k] == std::numeric_limits<float>::infinity() ? kNoGeometry : 0u;
+  return object;
+}
 
 // ---- writing -------------------------------------------------------------------------------
 
@@ -211,6 +219,12 @@ void writeFrameExr(const std::string& path, const Frame& frame, const FrameMetad
   if (!frame.geomId.empty()) {
     channels.push_back({"id", ExrSampleType::Uint, nullptr, frame.geomId.data()});
   }
+  // `object` is always written (docs/formats.md); a frame without the buffer (not from the
+  // renderer) gets the terrain-only values from its depth.
+  const std::vector<uint32_t> derived =
+      frame.object.empty() ? objectFromDepth(frame.depth) : std::vector<uint32_t>{};
+  channels.push_back({kObjectChannel, ExrSampleType::Uint, nullptr,
+                      frame.object.empty() ? derived.data() : frame.object.data()});
   writeExrChannels(path, frame.width, frame.height, attrs, channels);
 }
 
@@ -458,6 +472,7 @@ Frame readFrameExr(const std::string& path, FrameMetadata* meta) {
   const bool hasRgb = hasTriple(exr, "R", "G", "B");
   const bool hasNormal = hasTriple(exr, "N.X", "N.Y", "N.Z");
   const bool hasId = exr.hasChannel("id");
+  const bool hasObject = exr.hasChannel(kObjectChannel);
 
   Frame frame;
   frame.width = exr.width();
@@ -478,7 +493,12 @@ Frame readFrameExr(const std::string& path, FrameMetadata* meta) {
     }
   }
   if (hasId) channels.push_back({"id", nullptr, frame.geomId.data()});
+  if (hasObject) {
+    frame.object.resize(n);
+    channels.push_back({kObjectChannel, nullptr, frame.object.data()});
+  }
   exr.read(channels);
+  if (!hasObject) frame.object = objectFromDepth(frame.depth);
   if (meta != nullptr) *meta = std::move(parsed);
   return frame;
 }

@@ -8,6 +8,8 @@
 ///              Z        FLOAT  camera-space z of the first hit in metres, +inf for sky
 ///              N.X, N.Y, N.Z  FLOAT  world-space unit normal, 0 for sky (absent without shading)
 ///              id       UINT   Embree geometry id of the hit, 0xFFFFFFFF for sky
+///              object   UINT   the hit's object: index + 1 in scene-file order, 0 terrain and
+///                              trees, 0xFFFFFFFF sky (always written)
 ///   attributes intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy  double, pixels
 ///                (width and height are the data window's)
 ///              worldFromCamera   m44d, camera-to-world pose. Stored in Imath's row-vector
@@ -39,8 +41,16 @@ namespace warpcheck {
 /// unwritable output location is an InputError.
 void writeFrameExr(const std::string& path, const Frame& frame, const FrameMetadata& meta);
 
-/// Reads a frame EXR. Z is required; R,G,B (all three), N.X,N.Y,N.Z (all three) and id are
-/// optional: absent RGB/normals leave those buffers empty, an absent id fills kNoGeometry.
+/// Name of the frame and flow EXRs' object channel.
+inline constexpr const char* kObjectChannel = "object";
+
+/// The object channel of a scene without objects: 0 where the depth is finite, 0xFFFFFFFF
+/// (sky) where it is +inf. Files written before the channel existed read as this.
+std::vector<uint32_t> objectFromDepth(std::span<const float> depth);
+
+/// Reads a frame EXR. Z is required; R,G,B (all three), N.X,N.Y,N.Z (all three), id and
+/// object are optional: absent RGB/normals leave those buffers empty, an absent id fills
+/// kNoGeometry, an absent object is objectFromDepth.
 /// With `meta`, the intrinsics and worldFromCamera attributes are required and checked (positive
 /// finite focal, rigid pose); the others default when absent. Corrupt, truncated or oversized
 /// files and missing or mistyped channels/attributes are InputErrors naming the file and the

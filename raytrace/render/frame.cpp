@@ -8,6 +8,7 @@ void Frame::allocate(int w, int h, bool withShading) {
   const size_t n = pixelCount();
   depth.assign(n, std::numeric_limits<float>::infinity());
   geomId.assign(n, kNoGeometry);
+  object.assign(n, kNoGeometry);
   normal.assign(withShading ? 3 * n : 0, 0.0f);
   rgb.assign(withShading ? 3 * n : 0, 0.0f);
 }
@@ -18,6 +19,7 @@ void Frame::resize(int w, int h, bool withShading) {
   const size_t n = pixelCount();
   depth.resize(n);
   geomId.resize(n);
+  object.resize(n);
   normal.resize(withShading ? 3 * n : 0);
   rgb.resize(withShading ? 3 * n : 0);
 }

@@ -17,7 +17,10 @@ struct Frame {
   std::vector<float> rgb;        ///< linear RGB, 3 per pixel (empty for depth-only renders)
   std::vector<float> depth;      ///< camera-space z of the first hit, metres; +inf for sky
   std::vector<float> normal;     ///< world-space unit normal, 3 per pixel (0 for sky)
-  std::vector<uint32_t> geomId;  ///< Embree geometry id of the hit (instance id for trees)
+  std::vector<uint32_t> geomId;  ///< Embree geometry id of the hit (instance id for trees/objects)
+  /// The hit's object (Scene::objectChannel): object index + 1 in scene-file order, 0 for the
+  /// terrain and trees, 0xFFFFFFFF for sky. Filled by every render, depth-only ones too.
+  std::vector<uint32_t> object;
   ExactFallbackCounts fallback;  ///< primary rays re-traced by the exact terrain traversal
 
   size_t pixelCount() const { return size_t(width) * size_t(height); }

@@ -173,7 +173,8 @@ struct PrimaryRays {
   }
 };
 
-// The id written to Frame::geomId: the instance id for trees, else the geometry id.
+// The id written to Frame::geomId: the instance id for trees and objects (their geomID is the
+// part inside the instance), else the geometry id.
 uint32_t frameGeomId(const RTCHit16& hit, int k) {
   return hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? hit.instID[0][k] : hit.geomID[k];
 }
@@ -213,21 +214,24 @@ struct TileRenderer {
       const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
       const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
       frame.depth[index] = hit ? rh.ray.tfar[k] : kInf;
-      frame.geomId[index] = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
+      const uint32_t id = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
+      frame.geomId[index] = id;
+      frame.object[index] = scene.objectChannel(id);
     }
     if (shader) shadePacket(rh, valid, px, py);
   }
 
   // The shading inputs of the hit lanes (bits of `hitLanes`): world position, unit normal
-  // facing the viewer and, for trees, the part hit and the tree's tint. The normal is
-  // normalised in float: Embree's Ng and Frame::normal are float.
+  // facing the viewer and, for trees, the part hit and the tree's tint, for objects their
+  // albedo. The normal is normalised in float: Embree's Ng and Frame::normal are float.
   void gatherHits(const RTCRayHit16& rh, uint32_t hitLanes, HitPacket& hits,
                   glm::dvec3 positions[kPacketSize]) const {
-    // The tree records first, in a loop of their own, so their cache misses overlap.
+    // Instances are trees or objects. The tree records first, in a loop of their own, so
+    // their cache misses overlap.
     TreeLook looks[kPacketSize];
     for (int k = 0; k < kPacketSize; ++k) {
       const uint32_t instance = rh.hit.instID[0][k];
-      if ((hitLanes >> k & 1u) && instance != RTC_INVALID_GEOMETRY_ID)
+      if ((hitLanes >> k & 1u) && instance != RTC_INVALID_GEOMETRY_ID && scene.isTree(instance))
         looks[k] = shader->treeLook(instance - firstTreeGeomId);
     }
     hits.lanes = hitLanes;
@@ -238,19 +242,37 @@ struct TileRenderer {
       glm::vec3 n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
       hits.kind[k] = SurfaceKind::Terrain;
       hits.tint[k] = 0.0f;
-      if (rh.hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID) {  // trees: the only instances
-        // Embree returns Ng in the instanced prototype's object space; the instance transform
-        // is a yaw and a uniform scale, so the normal turns by the yaw only.
-        const float c = looks[k].cosYaw, s = looks[k].sinYaw;
-        n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
-        hits.kind[k] = rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
-        hits.tint[k] = looks[k].tint;
+      const uint32_t instance = rh.hit.instID[0][k];
+      if (instance != RTC_INVALID_GEOMETRY_ID) {
+        // Embree returns Ng in the instanced scene's object space.
+        if (const int object = scene.objectIndex(instance); object >= 0) {
+          n = objectHit(rh, k, scene.objects()[size_t(object)], n, hits);
+        } else {
+          // A tree: its transform is a yaw and a uniform scale, so the normal turns by the
+          // yaw only.
+          const float c = looks[k].cosYaw, s = looks[k].sinYaw;
+          n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
+          hits.kind[k] =
+              rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
+          hits.tint[k] = looks[k].tint;
+        }
       }
       n *= 1.0f / std::sqrt(glm::dot(n, n));
       if (glm::dot(n, d) > 0) n = -n;  // face the viewer
       hits.x[k] = positions[k].x, hits.y[k] = positions[k].y;
       hits.nx[k] = n.x, hits.ny[k] = n.y, hits.nz[k] = n.z;
     }
+  }
+
+  // Lane k hit `object`: its albedo (material x texture at the UV interpolated with Embree's
+  // barycentrics, geomID = the part, primID = the triangle) into `hits`; returns the world
+  // normal (the instance's rotation: the scale is uniform, so it does not turn normals).
+  static glm::vec3 objectHit(const RTCRayHit16& rh, int k, const SceneObject& object,
+                             const glm::vec3& objectNormal, HitPacket& hits) {
+    const glm::vec3 a = object.albedo(rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
+    hits.kind[k] = SurfaceKind::Mesh;
+    hits.albedoR[k] = a.x, hits.albedoG[k] = a.y, hits.albedoB[k] = a.z;
+    return object.normalRotation * objectNormal;
   }
 
   // Sets hits.sunVisible by shadow rays from the hit lanes that face the sun (the others are

@@ -14,15 +14,16 @@ namespace warpcheck {
 class Scene;
 
 struct RenderOptions {
-  bool depthOnly = false;  ///< depth and geomId only: no shading, normals or shadow rays
+  bool depthOnly = false;  ///< depth, geomId and object only: no shading, normals or shadow rays
   bool shadows = true;     ///< trace shadow rays towards the sun for shading
 };
 
 /// Watertight terrain: a ray Embree reports as a miss, or as a hit at a non-finite distance,
 /// whose part inside its t range enters the terrain's bounding box is re-traced by the
 /// scene's exact traversal (Scene::exactTerrainFallback, HeightfieldTracer), and its hit, if
-/// any, replaces the miss. Rays Embree hit are never changed. The counts of re-traced rays
-/// are returned (Frame::fallback, traceSegments' result).
+/// any, replaces the miss. Rays Embree hit are never changed — hits on objects and trees
+/// included. The counts of re-traced rays are returned (Frame::fallback, traceSegments'
+/// result). A scene without a terrain has no fallback: Embree's answer stands.
 
 /// Renders one frame. Frame::depth is the camera-space z of the first hit (+inf for sky).
 Frame render(const Scene& scene, const Camera& camera, const RenderOptions& options = {});

@@ -201,6 +201,7 @@ double Shader::fineDetail(double x, double y) const {
 glm::dvec3 Shader::albedo(const SurfacePoint& p) const {
   const double x = p.position.x, y = p.position.y;
   if (p.kind == SurfaceKind::Terrain) return interpolatedBaseAlbedo(x, y) * fineDetail(x, y);
+  if (p.kind == SurfaceKind::Mesh) return glm::dvec3(p.meshAlbedo);
   return treeBaseAlbedo(p.kind, p.tint) * fineDetail(x, y);
 }
 
@@ -252,10 +253,12 @@ void Shader::radiancePacket(const HitPacket& hits, RgbPacket& out) const {
         1.0 + detailGain * blendFine(fine[k][0], fine[k][1], fine[k][2], fine[k][3], f.u, f.v);
     const AlbedoCell& a = albedoCells[k];
     const glm::dvec3 albedo =
-        (terrainLanes >> k & 1u
-             ? blendAlbedo(base[k][0], base[k][1], base[k][2], base[k][3], a.u, a.v)
-             : treeBaseAlbedo(hits.kind[k], hits.tint[k])) *
-        detail;
+        hits.kind[k] == SurfaceKind::Mesh
+            ? glm::dvec3(hits.albedoR[k], hits.albedoG[k], hits.albedoB[k])
+            : (terrainLanes >> k & 1u
+                   ? blendAlbedo(base[k][0], base[k][1], base[k][2], base[k][3], a.u, a.v)
+                   : treeBaseAlbedo(hits.kind[k], hits.tint[k])) *
+                  detail;
     const glm::dvec3 c =
         albedo * lightOf(lighting, glm::dvec3(hits.nx[k], hits.ny[k], hits.nz[k]), hits.sunVisible[k]);
     out.r[k] = c.x, out.g[k] = c.y, out.b[k] = c.z;

@@ -21,7 +21,9 @@ namespace warpcheck {
 class Heightfield;
 struct TreeInstance;
 
-enum class SurfaceKind { Terrain, Trunk, Foliage };
+/// Mesh: a scene object's triangle, whose albedo (material base colour x texture at the hit's
+/// UV, SceneObject::albedo) the renderer looks up and hands over.
+enum class SurfaceKind { Terrain, Trunk, Foliage, Mesh };
 
 /// What the shader needs to know about a hit.
 struct SurfacePoint {
@@ -29,6 +31,7 @@ struct SurfacePoint {
   glm::dvec3 normal{0.0, 0.0, 1.0};  ///< world, unit, facing the viewer
   SurfaceKind kind = SurfaceKind::Terrain;
   float tint = 0;  ///< per-tree colour variation in [-1, 1] (TreeInstance::tint)
+  glm::vec3 meshAlbedo{0.0f};  ///< linear albedo of a Mesh hit (used for SurfaceKind::Mesh only)
 };
 
 /// What shading needs of one tree instance, 12 bytes instead of TreeInstance's 64, so the
@@ -47,6 +50,7 @@ struct HitPacket {
   alignas(64) double x[kLanes], y[kLanes];
   alignas(64) double nx[kLanes], ny[kLanes], nz[kLanes];  ///< unit, facing the viewer
   float tint[kLanes];
+  float albedoR[kLanes], albedoG[kLanes], albedoB[kLanes];  ///< SurfacePoint::meshAlbedo
   SurfaceKind kind[kLanes];
   bool sunVisible[kLanes];
 };
@@ -91,7 +95,8 @@ class Shader {
   static constexpr int kFineLatticeSide = 256;
 
   /// Linear albedo of a surface point: interpolated base x fine detail on the terrain; trunks
-  /// brown, foliage dark green with the tree's tint, both x fine detail.
+  /// brown, foliage dark green with the tree's tint, both x fine detail; a mesh's own albedo
+  /// (material x texture, no procedural detail: the asset's texture is its detail).
   glm::dvec3 albedo(const SurfacePoint& p) const;
   /// Linear radiance leaving a surface: albedo x (sun x max(0, n.l) x lit + ambient x sky
   /// visibility approximated by (1 + n.z) / 2).

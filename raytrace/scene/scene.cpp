@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <optional>
 
 #include <warpcheck/raytrace/scene/embree_handles.h>
@@ -37,6 +38,18 @@ void fillTerrainVertices(const Heightfield& hf, float* xyz) {
   }
 }
 
+// Reads every object's mesh file, in scene-file order (the first bad file is the one named).
+std::vector<Mesh> loadObjectMeshes(const SceneDesc& desc) {
+  std::vector<Mesh> meshes;
+  meshes.reserve(desc.objects.size());
+  for (const ObjectDesc& object : desc.objects) {
+    // TODO(issue 22): mesh_loader.h's loadMesh once the loader branch is merged.
+    throw InputError(desc.file, object.jsonPath + "/file",
+                     fmt::format("\"{}\": this build cannot read mesh files yet", object.file));
+  }
+  return meshes;
+}
+
 }  // namespace
 
 struct Scene::Impl {
@@ -45,18 +58,23 @@ struct Scene::Impl {
   Heightfield heightfield;
   std::optional<HeightfieldTracer> tracer;  // refers to `heightfield`, which Impl pins
   std::vector<TreeInstance> trees;
+  std::vector<SceneObject> objects;
   std::optional<Shader> shader;
   // Declared before the scenes: members are destroyed in reverse order and the scenes must be
   // released before their device.
   EmbreeDevice device;
   std::vector<EmbreeScene> prototypes;
+  std::vector<EmbreeScene> objectScenes;  // object k's own scene, instanced once
   EmbreeScene top;
-  unsigned terrainGeomId = 0, firstTreeGeomId = 0;
+  unsigned terrainGeomId = RTC_INVALID_GEOMETRY_ID, firstTreeGeomId = 0, firstObjectGeomId = 0;
   size_t terrainTriangles = 0, terrainBytes = 0, embreeBytes = 0, embreePeakBytes = 0;
-  double buildSeconds = 0, generateSeconds = 0, shadingSeconds = 0;
+  size_t objectTriangles = 0;
+  double buildSeconds = 0, generateSeconds = 0, shadingSeconds = 0, meshLoadSeconds = 0;
 
+  void build(std::vector<Mesh> meshes);
   void addTerrain();
   void addForest();
+  void addObjects();
   EmbreeScene newScene() const;
 };
 
@@ -174,33 +192,74 @@ void Scene::Impl::addForest() {
   device.throwIfError("creating the tree instances");
 }
 
+void Scene::Impl::addObjects() {
+  // After the terrain and the trees: their ids are unchanged by adding objects, so a scene
+  // whose objects are out of view renders bit-identically to the one without them.
+  firstObjectGeomId =
+      desc.hasTerrain ? unsigned(terrainGeomId + 1 + trees.size()) : 0u;
+  for (size_t k = 0; k < objects.size(); ++k) {
+    objectScenes.push_back(buildObjectScene(device, objects[k], options.robust));
+    attachObjectInstance(device, top.get(), objectScenes.back().get(), objects[k],
+                         unsigned(firstObjectGeomId + k));
+    objectTriangles += objects[k].mesh.triangleCount();
+  }
+}
+
 Scene Scene::load(const std::string& path, const SceneBuildOptions& options) {
   return Scene(loadSceneDesc(path), options);
 }
 
 Scene::Scene(SceneDesc desc, const SceneBuildOptions& options) : impl_(std::make_unique<Impl>()) {
-  Impl& s = *impl_;
-  s.desc = std::move(desc);
-  s.options = options;
-  const auto generateStart = std::chrono::steady_clock::now();
-  s.heightfield = makeHeightfield(s.desc.terrain, s.desc.file);
-  if (s.desc.forest) s.trees = placeTrees(*s.desc.forest, s.heightfield);
-  s.generateSeconds = secondsSince(generateStart);
+  impl_->desc = std::move(desc);
+  impl_->options = options;
+  const auto loadStart = std::chrono::steady_clock::now();
+  std::vector<Mesh> meshes = loadObjectMeshes(impl_->desc);
+  impl_->meshLoadSeconds = secondsSince(loadStart);
+  impl_->build(std::move(meshes));
+}
 
+Scene::Scene(SceneDesc desc, std::vector<Mesh> meshes, const SceneBuildOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->desc = std::move(desc);
+  impl_->options = options;
+  if (meshes.size() != impl_->desc.objects.size()) {
+    throw InputError(impl_->desc.file, "/objects",
+                     fmt::format("{} meshes given for {} objects", meshes.size(),
+                                 impl_->desc.objects.size()));
+  }
+  impl_->build(std::move(meshes));
+}
+
+void Scene::Impl::build(std::vector<Mesh> meshes) {
+  // Every mesh is checked before anything is generated or built (docs/design.md §8).
+  objects.reserve(meshes.size());
+  for (size_t k = 0; k < meshes.size(); ++k)
+    objects.push_back(placeObject(desc.objects[k], std::move(meshes[k]), desc.file));
+
+  const auto generateStart = std::chrono::steady_clock::now();
+  if (desc.hasTerrain) {
+    heightfield = makeHeightfield(desc.terrain, desc.file);
+    // A forest needs a terrain to stand on (the parser rejects one without).
+    if (desc.forest) trees = placeTrees(*desc.forest, heightfield);
+  }
+  generateSeconds = secondsSince(generateStart);
+
+  // Without a terrain the shader gets the empty heightfield: no terrain hit ever reads it.
   const auto shadingStart = std::chrono::steady_clock::now();
-  s.shader.emplace(s.desc.shading, s.desc.seed(), s.heightfield, s.trees);
-  s.shadingSeconds = secondsSince(shadingStart);
+  shader.emplace(desc.shading, desc.seed(), heightfield, trees);
+  shadingSeconds = secondsSince(shadingStart);
 
   const auto buildStart = std::chrono::steady_clock::now();
-  s.top = s.newScene();
-  s.addTerrain();
-  if (!s.trees.empty()) s.addForest();
-  rtcCommitScene(s.top.get());
-  s.device.throwIfError("committing the scene");
-  if (options.exactTerrainFallback) s.tracer.emplace(s.heightfield);
-  s.buildSeconds = secondsSince(buildStart);
-  s.embreeBytes = size_t(std::max<int64_t>(0, s.device.embreeBytes()));
-  s.embreePeakBytes = size_t(std::max<int64_t>(0, s.device.peakEmbreeBytes()));
+  top = newScene();
+  if (desc.hasTerrain) addTerrain();
+  if (!trees.empty()) addForest();
+  if (!objects.empty()) addObjects();
+  rtcCommitScene(top.get());
+  device.throwIfError("committing the scene");
+  if (options.exactTerrainFallback && desc.hasTerrain) tracer.emplace(heightfield);
+  buildSeconds = secondsSince(buildStart);
+  embreeBytes = size_t(std::max<int64_t>(0, device.embreeBytes()));
+  embreePeakBytes = size_t(std::max<int64_t>(0, device.peakEmbreeBytes()));
 }
 
 Scene::Scene(Scene&&) noexcept = default;
@@ -211,7 +270,11 @@ const SceneDesc& Scene::desc() const { return impl_->desc; }
 const std::string& Scene::name() const { return impl_->desc.name; }
 uint64_t Scene::seed() const { return impl_->desc.seed(); }
 RTCScene Scene::handle() const { return impl_->top.get(); }
-double Scene::terrainHeight(double x, double y) const { return impl_->heightfield.heightAt(x, y); }
+bool Scene::hasTerrain() const { return impl_->desc.hasTerrain; }
+double Scene::terrainHeight(double x, double y) const {
+  return impl_->desc.hasTerrain ? impl_->heightfield.heightAt(x, y)
+                                : std::numeric_limits<double>::quiet_NaN();
+}
 const Heightfield& Scene::heightfield() const { return impl_->heightfield; }
 size_t Scene::terrainTriangleCount() const { return impl_->terrainTriangles; }
 size_t Scene::terrainGeometryBytes() const { return impl_->terrainBytes; }
@@ -227,6 +290,21 @@ unsigned Scene::firstTreeGeomId() const { return impl_->firstTreeGeomId; }
 const HeightfieldTracer* Scene::exactTerrainFallback() const {
   return impl_->tracer ? &*impl_->tracer : nullptr;
 }
+std::span<const SceneObject> Scene::objects() const { return impl_->objects; }
+unsigned Scene::firstObjectGeomId() const { return impl_->firstObjectGeomId; }
+int Scene::objectIndex(uint32_t geomId) const {
+  const Impl& s = *impl_;
+  if (s.objects.empty() || geomId < s.firstObjectGeomId) return -1;
+  const uint32_t k = geomId - s.firstObjectGeomId;
+  return k < s.objects.size() ? int(k) : -1;
+}
+uint32_t Scene::objectChannel(uint32_t geomId) const {
+  if (geomId == RTC_INVALID_GEOMETRY_ID) return kSkyObject;
+  const int k = objectIndex(geomId);
+  return k < 0 ? kTerrainObject : uint32_t(k) + 1;
+}
+size_t Scene::objectTriangleCount() const { return impl_->objectTriangles; }
+double Scene::meshLoadSeconds() const { return impl_->meshLoadSeconds; }
 bool Scene::isTree(uint32_t geomId) const {
   return !impl_->trees.empty() && geomId >= impl_->firstTreeGeomId &&
          geomId - impl_->firstTreeGeomId < impl_->trees.size();

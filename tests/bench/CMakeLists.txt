@@ -4,6 +4,7 @@ foreach(b bench_render bench_flow)
   add_executable(${b} ${b}.cpp)
   target_link_libraries(${b} PRIVATE warpcheck::flow benchmark::benchmark warpcheck_warnings)
   target_compile_definitions(${b} PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${b} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 endforeach()
 
 # `warpcheck validate` per pair and its parts (reading the files, the metrics).

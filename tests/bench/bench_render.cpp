@@ -12,6 +12,9 @@
 //    exact fallback ("plain"); the exact heightfield traversal's cost per ray over every
 //    primary ray of the benchmark view (= per re-traced ray) and over its box misses, and the
 //    side test that screens each box miss.
+//  - mesh scenes (issue 22): a small town of boxes (a ground slab and 50 houses, each its own
+//    object instance, no terrain) rendered depth-only beside the same bare loop, and the
+//    build time and Embree bytes of a generated mesh of ~1M triangles (per million).
 // Run: build/<dir>/tests/bench/bench_render --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -39,6 +42,8 @@
 #include <warpcheck/raytrace/scene/scene.h>
 #include <warpcheck/raytrace/scene/scene_desc.h>
 #include <warpcheck/raytrace/render/shading.h>
+
+#include "mesh_shapes.h"
 
 namespace warpcheck {
 namespace {
@@ -350,6 +355,129 @@ void BM_TerrainGeometry(benchmark::State& state, const std::string& variant) {
       double(scene.terrainGeometryBytes()) / double(scene.terrainTriangleCount());
 }
 
+// The town: a 400 m x 400 m ground slab (top at z = 0) and 50 houses on a jittered 10 x 5
+// grid, 8-20 m wide and 6-40 m tall, every one its own object (an instance of a 12-triangle
+// box); no terrain. Deterministic (a fixed linear congruential sequence).
+const Scene& townScene() {
+  static std::unique_ptr<Scene> scene;
+  if (!scene) {
+    SceneDesc desc;
+    desc.name = "bench-town";
+    desc.hasTerrain = false;
+    std::vector<Mesh> meshes;
+    auto addBox = [&](const std::string& name, glm::dvec3 centre, glm::dvec3 half) {
+      ObjectDesc o = test::objectDesc(name, {centre.x, centre.y, centre.z});
+      o.jsonPath = "/objects/" + std::to_string(desc.objects.size());
+      desc.objects.push_back(o);
+      meshes.push_back(test::boxMesh(-glm::vec3(half), glm::vec3(half)));
+    };
+    addBox("ground", {0.0, 0.0, -0.5}, {200.0, 200.0, 0.5});
+    uint32_t lcg = 12345;
+    auto next = [&lcg] {
+      lcg = lcg * 1664525u + 1013904223u;
+      return double(lcg >> 8) / double(1u << 24);
+    };
+    for (int k = 0; k < 50; ++k) {
+      const double x = -150.0 + 32.0 * (k % 10) + 8.0 * next();
+      const double y = -100.0 + 45.0 * (k / 10) + 8.0 * next();
+      const glm::dvec3 half(4.0 + 6.0 * next(), 4.0 + 6.0 * next(), 3.0 + 17.0 * next());
+      addBox("house" + std::to_string(k), {x, y, half.z}, half);
+    }
+    scene = std::make_unique<Scene>(std::move(desc), std::move(meshes));
+  }
+  return *scene;
+}
+
+// Standing south-west of the town at roof height, looking north-east and slightly down:
+// houses, ground and sky in one view.
+Camera townCamera(int width, int height) {
+  Camera camera;
+  camera.intrinsics = Intrinsics::fromHfov(width, height, 70.0);
+  camera.worldFromCamera = poseFromHeadingPitchRoll({-220.0, -190.0, 35.0}, 45.0, -8.0, 0.0);
+  return camera;
+}
+
+void BM_MeshBareIntersect16(benchmark::State& state) {
+  const Scene& scene = townScene();
+  const Camera camera = townCamera(int(state.range(0)), int(state.range(1)));
+  std::vector<float> depth(camera.intrinsics.pixelCount());
+  for (auto _ : state) {
+    bareIntersect16(scene, camera, depth);
+    benchmark::DoNotOptimize(depth.data());
+  }
+  setRayCounters(state, camera);
+}
+
+void BM_MeshRenderDepthOnly(benchmark::State& state) {
+  const Scene& scene = townScene();
+  const Camera camera = townCamera(int(state.range(0)), int(state.range(1)));
+  Frame frame;
+  renderInto(scene, camera, {.depthOnly = true}, frame);  // untimed: the frame's page faults
+  size_t objectPixels = 0;
+  for (auto _ : state) {
+    renderInto(scene, camera, {.depthOnly = true}, frame);
+    benchmark::DoNotOptimize(frame.depth.data());
+  }
+  for (const uint32_t o : frame.object) objectPixels += o != kSkyObject;
+  setRayCounters(state, camera);
+  state.counters["hit_frac"] = double(objectPixels) / double(frame.pixelCount());
+}
+
+// A generated mesh of `side` x `side` x 2 triangles (a bumpy sheet, shared vertices) as one
+// object; each iteration builds the scene from it (placeObject's checks, the Embree object
+// scene and its instance). Counters per million triangles: build seconds, Embree bytes
+// (buffers and BVH, device memory monitor) and the mesh's own bytes in memory.
+Mesh sheetMesh(int side) {
+  Mesh mesh;
+  mesh.file = "sheet (generated)";
+  mesh.materials.push_back({"sheet", glm::vec3(0.5f), -1});
+  MeshPart& part = mesh.parts.emplace_back();
+  part.positions.reserve(size_t(side + 1) * size_t(side + 1));
+  for (int j = 0; j <= side; ++j)
+    for (int i = 0; i <= side; ++i)
+      part.positions.push_back({float(i), float(j), float(std::sin(0.05 * i) * std::cos(0.07 * j))});
+  part.triangles.reserve(2 * size_t(side) * size_t(side));
+  for (int j = 0; j < side; ++j) {
+    for (int i = 0; i < side; ++i) {
+      const unsigned v0 = unsigned(j * (side + 1) + i), v1 = v0 + 1;
+      const unsigned v3 = v0 + unsigned(side + 1), v2 = v3 + 1;
+      part.triangles.push_back({v0, v1, v2});
+      part.triangles.push_back({v0, v2, v3});
+    }
+  }
+  return mesh;
+}
+
+void BM_MeshBuildPerMillionTriangles(benchmark::State& state) {
+  const Mesh mesh = sheetMesh(int(state.range(0)));
+  SceneDesc desc;
+  desc.name = "bench-sheet";
+  desc.hasTerrain = false;
+  ObjectDesc o = test::objectDesc("sheet", {0.0, 0.0, 0.0});
+  o.jsonPath = "/objects/0";
+  desc.objects.push_back(o);
+  double build = 0, total = 0, bytes = 0, peak = 0;
+  for (auto _ : state) {
+    std::vector<Mesh> meshes{mesh};  // the copy stands in for the file's decoding
+    const auto start = std::chrono::steady_clock::now();
+    const Scene scene(desc, std::move(meshes));
+    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    build += scene.buildSeconds();
+    bytes = double(scene.embreeBytes());
+    peak = double(scene.embreePeakBytes());
+  }
+  const double millions = double(mesh.triangleCount()) / 1e6, n = double(state.iterations());
+  const double meshBytes = double(mesh.vertexCount() * sizeof(glm::vec3) +
+                                  mesh.triangleCount() * sizeof(glm::uvec3));
+  state.counters["triangles_M"] = millions;
+  state.counters["scene_s_per_Mtri"] = total / n / millions;
+  state.counters["embree_build_s_per_Mtri"] = build / n / millions;
+  state.counters["embree_MB_per_Mtri"] = bytes / 1e6 / millions;
+  state.counters["embree_peak_MB_per_Mtri"] = peak / 1e6 / millions;
+  state.counters["mesh_MB_per_Mtri"] = meshBytes / 1e6 / millions;
+  state.counters["peak_rss_MB"] = peakRssMegabytes();
+}
+
 void resolutions(benchmark::internal::Benchmark* b) {
   b->Args({320, 240})->Args({1920, 1080})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
@@ -368,6 +496,13 @@ BENCHMARK(BM_ShadedVsDepthOnly)
     ->Args({1920, 1080, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK(BM_MeshBareIntersect16)->Apply(resolutions);
+BENCHMARK(BM_MeshRenderDepthOnly)->Apply(resolutions);
+BENCHMARK(BM_MeshBuildPerMillionTriangles)
+    ->Arg(708)  // 708^2 x 2 = 1.0M triangles
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 BENCHMARK(BM_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_CAPTURE(BM_TerrainGeometry, grid, std::string("grid"))
     ->Unit(benchmark::kMillisecond)

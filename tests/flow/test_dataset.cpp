@@ -299,6 +299,7 @@ TEST_F(DatasetTest, FlowExrsHoldGroundTruthMaskAndEveryModelChannel) {
   const std::set<std::string> expected{"flow.u",
                                        "flow.v",
                                        "mask",
+                                       "object",
                                        "flow.di.u",
                                        "flow.di.v",
                                        "flow.di-incremental.u",
@@ -317,6 +318,12 @@ TEST_F(DatasetTest, FlowExrsHoldGroundTruthMaskAndEveryModelChannel) {
     EXPECT_EQ(Motion(content.p), motionFromJson(pair.at("p")));
     EXPECT_EQ(Motion(content.p0), motionFromJson(pair.at("p0")));
     EXPECT_EQ(content.conventions, conventionsText());
+    // The base pixel's object: a terrain-and-forest scene has 0 everywhere but the sky.
+    ASSERT_EQ(content.object.size(), content.gt.pixelCount());
+    for (size_t k = 0; k < content.object.size(); ++k) {
+      const bool sky = content.gt.mask[k] == uint8_t(PixelClass::Sky);
+      EXPECT_EQ(content.object[k], sky ? 0xFFFFFFFFu : 0u) << file << " pixel " << k;
+    }
   }
 }
 

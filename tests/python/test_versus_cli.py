@@ -31,7 +31,10 @@ def test_render_equals_cli_frame_exr(inputs, scene, tmp_path):
     assert stored["camera"].intrinsics == camera.intrinsics
     np.testing.assert_array_equal(stored["camera"].world_from_camera, camera.world_from_camera)
     depth_only = warpcheck.render(scene, camera, depth_only=True)
-    assert set(depth_only) == {"depth", "id"}
+    assert set(depth_only) == {"depth", "id", "object"}
+    # No objects in the scene: 0 on the terrain and trees, 0xFFFFFFFF on the sky.
+    sky = np.isinf(depth_only["depth"])
+    assert (depth_only["object"][sky] == 0xFFFFFFFF).all() and (depth_only["object"][~sky] == 0).all()
     assert same_bits(depth_only["depth"], frame["depth"])
 
 

@@ -55,8 +55,7 @@ void runDataset(const DatasetArgs& args) {
   checkDatasetOptions(options);
   checkDatasetDirectory(args.out);
   const Scene scene = Scene::load(args.scene);
-  const CameraPath path =
-      loadCameraPath(args.path, [&scene](double x, double y) { return scene.terrainHeight(x, y); });
+  const CameraPath path = loadCameraPath(args.path, terrainHeightOf(scene));
 
   ProgressLine progress(fmt::format("dataset [{}]", path.name));
   options.onProgress = [&progress](int done, int total) {

@@ -33,7 +33,7 @@ ExperimentOutcome runExperiment(const ExperimentConfig& config, const std::strin
   ExperimentOutcome outcome;
   std::optional<ScopedPhase> load(std::in_place, &outcome.profile, "scene_build");
   const Scene scene = Scene::load(config.sceneFile);
-  const auto height = [&scene](double x, double y) { return scene.terrainHeight(x, y); };
+  const TerrainHeightFn height = terrainHeightOf(scene);
   std::vector<CameraPath> paths;
   long long totalFrames = 0;
   for (const SequenceSpec& spec : config.sequences) {

@@ -148,7 +148,7 @@ void bindPathAndDataset(py::module_& m) {
       "load_path",
       [](const std::string& file, const Scene* scene) {
         TerrainHeightFn height;
-        if (scene) height = [scene](double x, double y) { return scene->terrainHeight(x, y); };
+        if (scene) height = terrainHeightOf(*scene);
         return loadCameraPath(file, height);
       },
       py::arg("path"), py::arg("scene") = nullptr,

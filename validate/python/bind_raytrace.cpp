@@ -48,6 +48,7 @@ py::dict frameArrays(Frame&& frame) {
   out["depth"] = adoptVector(std::move(frame.depth), {h, w});
   if (!frame.normal.empty()) out["normal"] = adoptVector(std::move(frame.normal), {h, w, 3});
   if (!frame.geomId.empty()) out["id"] = adoptVector(std::move(frame.geomId), {h, w});
+  if (!frame.object.empty()) out["object"] = adoptVector(std::move(frame.object), {h, w});
   return out;
 }
 
@@ -118,8 +119,10 @@ void bindRaytrace(py::module_& m) {
       .def_property_readonly("seed", &Scene::seed)
       .def_property_readonly("tree_count", [](const Scene& s) { return s.trees().size(); })
       .def_property_readonly("terrain_triangle_count", &Scene::terrainTriangleCount)
+      .def_property_readonly("has_terrain", &Scene::hasTerrain)
+      .def_property_readonly("object_count", [](const Scene& s) { return s.objects().size(); })
       .def("terrain_height", &Scene::terrainHeight, py::arg("x"), py::arg("y"),
-           "Terrain height z = h(x, y) in metres of the traced surface.")
+           "Terrain height z = h(x, y) in metres of the traced surface (NaN without a terrain).")
       .def("__repr__", [](const Scene& s) {
         return fmt::format("Scene(name='{}', seed={})", s.name(), s.seed());
       });

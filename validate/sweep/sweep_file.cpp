@@ -293,6 +293,17 @@ json resolvedScene(SweepContext& ctx, const std::string& sceneFile, const AxisVa
       }
       terrain["seed"] = seed.value;
     }
+  } else if (!seed.value.is_null()) {
+    failAt(ctx, seed, "scene_seed applies to procedural terrain; this job's scene has none");
+  }
+  // Objects' mesh files likewise (they resolve against the scene file's directory).
+  if (scene.contains("objects") && scene["objects"].is_array()) {
+    for (json& object : scene["objects"]) {
+      if (!object.is_object() || !object.contains("file") || !object["file"].is_string()) continue;
+      const fs::path f = object["file"].get<std::string>();
+      if (!f.is_absolute())
+        object["file"] = (fs::path(sceneFile).parent_path() / f).lexically_normal().string();
+    }
   }
   return scene;
 }

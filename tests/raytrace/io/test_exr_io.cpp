@@ -44,6 +44,7 @@ Frame makeFrame(int w, int h, bool shading) {
       const bool sky = (i + j) % 7 == 0;
       f.depth[k] = sky ? kInf : 1.0f + 0.37f * float(i) + 1e-3f * float(j) + 1e-7f * float(k);
       f.geomId[k] = sky ? kNoGeometry : uint32_t(k * 2654435761u);
+      f.object[k] = sky ? 0xFFFFFFFFu : uint32_t(k % 5);  // 0 terrain, 1-4 objects
       if (shading) {
         for (int c = 0; c < 3; ++c) {
           f.rgb[3 * k + c] = 0.001f + 0.013f * float(i + 3 * c) + 0.0071f * float(j);
@@ -83,6 +84,7 @@ TEST_F(ExrIoTest, FrameRoundTripEveryChannelAndAttribute) {
     // FLOAT channels are bit-exact; +inf (sky) is preserved.
     EXPECT_EQ(std::bit_cast<uint32_t>(out.depth[k]), std::bit_cast<uint32_t>(in.depth[k])) << k;
     EXPECT_EQ(out.geomId[k], in.geomId[k]) << k;
+    EXPECT_EQ(out.object[k], in.object[k]) << k;
   }
   ASSERT_EQ(out.normal.size(), in.normal.size());
   for (size_t k = 0; k < in.normal.size(); ++k) {
@@ -123,7 +125,21 @@ TEST_F(ExrIoTest, DepthOnlyFrameHasNoRgbOrNormals) {
   EXPECT_FALSE(exr.hasChannel("R"));
   EXPECT_TRUE(exr.hasChannel("Z"));
   EXPECT_TRUE(exr.hasChannel("id"));
+  EXPECT_TRUE(exr.hasChannel("object"));  // depth-only frames carry it too
   for (size_t k = 0; k < in.depth.size(); ++k) EXPECT_EQ(out.depth[k], in.depth[k]);
+  EXPECT_EQ(out.object, in.object);
+}
+
+// A frame without an object buffer (not from the renderer) is written with the terrain-only
+// values (0 where there is depth, 0xFFFFFFFF on the sky), and read back as such.
+TEST_F(ExrIoTest, ObjectChannelIsAlwaysWritten) {
+  Frame in = makeFrame(9, 4, false);
+  in.object.clear();
+  writeFrameExr(path("o.exr"), in, makeMeta(9, 4));
+  const Frame out = readFrameExr(path("o.exr"));
+  ASSERT_EQ(out.object.size(), in.depth.size());
+  for (size_t k = 0; k < in.depth.size(); ++k)
+    EXPECT_EQ(out.object[k], std::isinf(in.depth[k]) ? 0xFFFFFFFFu : 0u) << k;
 }
 
 TEST_F(ExrIoTest, TruncatedFileIsInputError) {
