@@ -3,6 +3,7 @@
 // depth for a cube on a flat terrain and for a rotated, scaled, translated cube; the
 // instance's rotation on normals; barycentric UVs; out-of-view objects leave frames
 // bit-identical; rays exactly through a cube's edges and vertices never leak.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,6 +18,7 @@
 #include <warpcheck/raytrace/render/frame.h>
 #include <warpcheck/raytrace/render/renderer.h>
 #include <warpcheck/raytrace/render/shading.h>
+#include <warpcheck/raytrace/scene/heightfield.h>
 #include <warpcheck/raytrace/scene/scene.h>
 #include <warpcheck/raytrace/scene/scene_desc.h>
 
@@ -155,7 +157,7 @@ TEST(SceneObjects, CubeOnFlatTerrainDepthAndObjectChannel) {
     EXPECT_GT(counts[Expected::Sky], 100);
     EXPECT_LT(ambiguous, 200);
     RecordProperty(depthOnly ? "worst_rel_depth_error_depth_only" : "worst_rel_depth_error",
-                   std::to_string(worstRel));
+                   fmt::format("{:.3g}", worstRel));
   }
 }
 
@@ -191,7 +193,9 @@ TEST(SceneObjects, RotatedScaledTranslatedCubeDepthNormalAndColour) {
       const auto inner = intersectBox(oObj, dObj, glm::dvec3(-0.999), glm::dvec3(0.999));
       const auto outer = intersectBox(oObj, dObj, glm::dvec3(-1.001), glm::dvec3(1.001));
       if (!inner || !outer) {
-        if (!outer) EXPECT_NE(frame.object[index], 1u) << i << "," << j;
+        if (!outer) {
+          EXPECT_NE(frame.object[index], 1u) << i << "," << j;
+        }
         continue;  // misses, or within 1 mm (object space: 7.5 mm) of the silhouette
       }
       const auto hit = intersectBox(oObj, dObj, glm::dvec3(-1.0), glm::dvec3(1.0));
@@ -389,6 +393,19 @@ struct AlignedRays {
   std::vector<glm::dvec3> targets;
 };
 
+// True if the segment o -> t first touches the cube [-1, 1]^3 at t and then runs through
+// its inside (beyond t it is at least 0.005 inside every face for a while): rays that only
+// graze an edge or a vertex, or meet a face at a grazing angle, are left out — for them a
+// float ulp decides between touching and missing, which is no leak.
+bool entersAt(const glm::dvec3& o, const glm::dvec3& t) {
+  const auto hit = intersectBox(o, t - o, glm::dvec3(-1.0), glm::dvec3(1.0));
+  if (!hit || std::abs(hit->tEnter - 1.0) > 1e-12 || hit->tExit < 1.05) return false;
+  const glm::dvec3 inside = o + 1.02 * (t - o);
+  for (int a = 0; a < 3; ++a)
+    if (std::abs(inside[a]) > 0.995) return false;
+  return true;
+}
+
 AlignedRays alignedRays(uint64_t seed) {
   std::mt19937_64 rng(seed);
   // Binary fractions in [-1, 1]: exact in float, so targets are exactly on the edges.
@@ -396,8 +413,8 @@ AlignedRays alignedRays(uint64_t seed) {
   auto away = [&] { return 1.5 + double(rng() % 64) / 8.0; };  // 1.5 ... 9.375, exact
   auto sgn = [&] { return rng() & 1 ? 1.0 : -1.0; };
   AlignedRays r;
-  for (int k = 0; k < 600; ++k) {
-    const int type = k % 3;  // 0 edge, 1 vertex, 2 face diagonal
+  while (r.targets.size() < 600) {
+    const int type = int(r.targets.size() % 3);  // 0 edge, 1 vertex, 2 face diagonal
     const glm::dvec3 s(sgn(), sgn(), sgn());
     glm::dvec3 t, o;
     if (type == 0) {
@@ -409,30 +426,36 @@ AlignedRays alignedRays(uint64_t seed) {
       t = s;
       for (int a = 0; a < 3; ++a) o[a] = s[a] * away();
     } else {
-      // The diagonal of the face on axis `a` (its corners (0,2) in boxPart's quads): points
-      // where the two coordinates in the face are equal or opposite as the split runs.
+      // The diagonal of the face on axis `a` (its corners (0,2) in boxPart's quads): the two
+      // in-face coordinates are equal along it on every face.
       const int a = int(rng() % 3);
       const double c = coord();
       t[a] = s[a];
       t[(a + 1) % 3] = c;
       t[(a + 2) % 3] = c;
-      const glm::dvec3 t2(t[0], t[1], t[2]);
-      o = t2;
+      o = t;
       o[a] = s[a] * away();
       o[(a + 1) % 3] += coord();
       o[(a + 2) % 3] += coord();
     }
+    if (!entersAt(o, t)) continue;
     r.origins.push_back(o);
     r.targets.push_back(t);
   }
   return r;
 }
 
-void expectNoLeaks(const Scene& scene, const glm::dmat3& rot, const glm::dvec3& translation,
-                   double scale, double tol, const char* label) {
-  const AlignedRays rays = alignedRays(42);
-  int hits = 0;
+// Traces the aligned rays through the cube placed by (rot, translation, scale); returns the
+// indices of those not hit at the aimed point (within tol) and the worst |t - 1/2| of the rest.
+struct LeakCount {
+  std::vector<size_t> bad;
   double worst = 0;
+};
+
+LeakCount traceAligned(const Scene& scene, const glm::dmat3& rot, const glm::dvec3& translation,
+                       double scale, double tol) {
+  const AlignedRays rays = alignedRays(42);
+  LeakCount c;
   for (size_t k = 0; k < rays.targets.size(); ++k) {
     const glm::dvec3 o = translation + rot * (scale * rays.origins[k]);
     const glm::dvec3 t = translation + rot * (scale * rays.targets[k]);
@@ -440,12 +463,19 @@ void expectNoLeaks(const Scene& scene, const glm::dmat3& rot, const glm::dvec3& 
     const std::vector<glm::vec3> dir{glm::vec3(2.0 * (t - o))};
     std::vector<float> tHit(1);
     traceSegments(scene, o, dir, 0.0f, tHit);
-    EXPECT_NEAR(tHit[0], 0.5, tol) << label << " ray " << k << " (type " << k % 3 << ")";
-    if (std::abs(tHit[0] - 0.5) <= tol) ++hits;
-    if (std::isfinite(tHit[0])) worst = std::max(worst, std::abs(double(tHit[0]) - 0.5));
+    const double error = std::abs(double(tHit[0]) - 0.5);
+    if (!(error <= tol)) {
+      c.bad.push_back(k);
+    } else {
+      c.worst = std::max(c.worst, error);
+    }
   }
-  EXPECT_EQ(hits, int(rays.targets.size())) << label;
-  RecordProperty(std::string(label) + "_worst_t_error", std::to_string(worst));
+  return c;
+}
+
+void expectNoLeaks(const LeakCount& c, const char* label) {
+  for (const size_t k : c.bad) ADD_FAILURE() << label << " ray " << k << " (type " << k % 3 << ")";
+  testing::Test::RecordProperty(std::string(label) + "_worst_t_error", fmt::format("{:.3g}", c.worst));
 }
 
 TEST(SceneObjects, EdgeAndVertexAlignedRaysNeverLeak) {
@@ -456,17 +486,28 @@ TEST(SceneObjects, EdgeAndVertexAlignedRaysNeverLeak) {
     desc = withObjects(desc, {objectDesc("cube", {0.0, 0.0, 0.0}, 1.0)});
     const Scene scene(desc, std::vector<Mesh>{boxMesh()});
     // Exact rays, exact vertices: the hit is at 1/2 to float rounding of t alone.
-    expectNoLeaks(scene, glm::dmat3(1.0), glm::dvec3(0.0), 1.0, 1e-6, "identity");
+    expectNoLeaks(traceAligned(scene, glm::dmat3(1.0), glm::dvec3(0.0), 1.0, 1e-6), "identity");
   }
   const glm::dquat q = glm::angleAxis(1.1, glm::normalize(glm::dvec3(-2.0, 1.0, 0.5)));
   const glm::dvec3 translation(312.5, -80.25, 45.0);
   desc = withObjects(desc, {objectDesc("cube", {translation.x, translation.y, translation.z}, 3.5,
                                        {q.x, q.y, q.z, q.w})});
   const Scene scene(desc, std::vector<Mesh>{boxMesh()});
-  // The rays now reach the cube through float transforms: they pass within ~1e-5 m of the
-  // aimed point, which moves t by ~1e-6 relative; what must not happen is a miss or a hit on
-  // the far side (t - 1/2 ~ 0.1 or more).
-  expectNoLeaks(scene, glm::mat3_cast(q), translation, 3.5, 1e-5, "turned");
+  // The rays now reach the cube through float transforms: world coordinates of ~300 m carry
+  // 1.5e-5 m rounding, a few 1e-6 in object space, which moves the hit along a ray meeting a
+  // face at an angle of a few degrees by up to ~1e-5 of its parameter. What must not happen
+  // is a miss or a hit on the far side (t - 1/2 of 0.1 or more).
+  expectNoLeaks(traceAligned(scene, glm::mat3_cast(q), translation, 3.5, 1e-4), "turned");
+  // What the robust flag buys, recorded, not asserted (Embree's default test is not
+  // watertight by contract; docs/raytrace-notes.md "Objects").
+  for (const bool turned : {false, true}) {
+    SceneDesc plainDesc = desc;
+    if (!turned) plainDesc = withObjects(desc, {objectDesc("cube", {0.0, 0.0, 0.0}, 1.0)});
+    const Scene plain(plainDesc, std::vector<Mesh>{boxMesh()}, {.robust = false});
+    const LeakCount c = turned ? traceAligned(plain, glm::mat3_cast(q), translation, 3.5, 1e-4)
+                               : traceAligned(plain, glm::dmat3(1.0), glm::dvec3(0.0), 1.0, 1e-6);
+    RecordProperty(turned ? "plain_turned_bad" : "plain_identity_bad", int(c.bad.size()));
+  }
 }
 
 }  // namespace
