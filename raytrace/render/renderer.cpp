@@ -77,6 +77,15 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
   hitLanes = 0;
   ExactFallbackCounts counts;
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
+  if (!tracer) {  // no terrain (or no fallback): only a hit at a non-finite distance is undone
+    for (int k = 0; k < kPacketSize; ++k) {
+      if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && !std::isfinite(rh.ray.tfar[k])) {
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        rh.ray.tfar[k] = tFar;
+      }
+    }
+    return counts;
+  }
   // With a fan, the plain misses' side tests go as one batch (mayChangeSideLanes: the same
   // decisions as mayChangeSide lane by lane).
   uint32_t plainMisses = 0, mayChangeLanes = 0;
@@ -91,7 +100,6 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
     const bool plainMiss = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;  // a hit at a non-finite distance is no hit
     rh.ray.tfar[k] = tFar;
-    if (!tracer) continue;
     const glm::dvec3 o(rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]);
     const glm::dvec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
     const double tNear = rh.ray.tnear[k];
@@ -188,6 +196,8 @@ struct TileRenderer {
   AtomicFallbackCounts& fallback;
   unsigned firstTreeGeomId;
   const HeightfieldTracer::Fan* cameraFan;  // of the float camera position; null without tracer
+  ObjectIdRange objectIds;
+  bool hasFallback;  // the scene has an exact terrain fallback
 
   void renderTile(int tx, int ty) const {
     FlushDenormalsScope ftz;
@@ -206,17 +216,28 @@ struct TileRenderer {
     alignas(64) int valid[kPacketSize];
     rays.fill(rh, valid, px, py);
     rtcIntersect16(valid, scene.handle(), &context, &rh);
-    uint32_t fallbackLanes = 0;
-    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes, cameraFan));
+    // Without a fallback (no terrain) a depth-only packet needs nothing of it: the write loop
+    // below treats a hit at a non-finite distance as the miss the fallback would make it.
+    if (hasFallback || shader) {
+      uint32_t fallbackLanes = 0;
+      fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes, cameraFan));
+    }
     // Every pixel is written, hit or miss, so a reused frame needs no clearing (renderInto).
-    for (int k = 0; k < kPacketSize; ++k) {
-      if (!valid[k]) continue;
-      const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
-      const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      frame.depth[index] = hit ? rh.ray.tfar[k] : kInf;
-      const uint32_t id = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
-      frame.geomId[index] = id;
-      frame.object[index] = scene.objectChannel(id);
+    // Row by row: four neighbouring pixels of each output per packet row.
+    float* depth = frame.depth.data();
+    uint32_t* geomId = frame.geomId.data();
+    uint32_t* object = frame.object.data();
+    for (int row = 0; row < kPacketSide; ++row) {
+      const size_t first = size_t(py + row) * size_t(rays.width) + size_t(px);
+      for (int col = 0; col < kPacketSide; ++col) {
+        const int k = row * kPacketSide + col;
+        if (!valid[k]) continue;
+        const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && std::isfinite(rh.ray.tfar[k]);
+        const uint32_t id = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
+        depth[first + col] = hit ? rh.ray.tfar[k] : kInf;
+        geomId[first + col] = id;
+        object[first + col] = objectIds.channel(id);
+      }
     }
     if (shader) shadePacket(rh, valid, px, py);
   }
@@ -360,7 +381,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   if (const HeightfieldTracer* tracer = scene.exactTerrainFallback())
     fan = tracer->fanFrom(glm::dvec3(rays.origin));
   const TileRenderer tiles{scene,    rays,     options, shader, frame,
-                           fallback, scene.firstTreeGeomId(), fan ? &*fan : nullptr};
+                           fallback, scene.firstTreeGeomId(), fan ? &*fan : nullptr,
+                           scene.objectIds(), scene.exactTerrainFallback() != nullptr};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is

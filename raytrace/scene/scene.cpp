@@ -298,10 +298,8 @@ int Scene::objectIndex(uint32_t geomId) const {
   const uint32_t k = geomId - s.firstObjectGeomId;
   return k < s.objects.size() ? int(k) : -1;
 }
-uint32_t Scene::objectChannel(uint32_t geomId) const {
-  if (geomId == RTC_INVALID_GEOMETRY_ID) return kSkyObject;
-  const int k = objectIndex(geomId);
-  return k < 0 ? kTerrainObject : uint32_t(k) + 1;
+ObjectIdRange Scene::objectIds() const {
+  return {impl_->firstObjectGeomId, uint32_t(impl_->objects.size())};
 }
 size_t Scene::objectTriangleCount() const { return impl_->objectTriangles; }
 double Scene::meshLoadSeconds() const { return impl_->meshLoadSeconds; }

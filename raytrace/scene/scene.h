@@ -99,7 +99,9 @@ class Scene {
   int objectIndex(uint32_t geomId) const;
   /// The `object` channel value of a pixel whose Frame::geomId is `geomId`: object index + 1,
   /// kTerrainObject for the terrain and trees, kSkyObject for kNoGeometry (sky).
-  uint32_t objectChannel(uint32_t geomId) const;
+  uint32_t objectChannel(uint32_t geomId) const { return objectIds().channel(geomId); }
+  /// The object instances' geometry ids, for per-pixel look-ups.
+  ObjectIdRange objectIds() const;
   /// Triangles of all objects' meshes (each counted once, however placed).
   size_t objectTriangleCount() const;
   /// Seconds spent reading the objects' mesh files (0 when the meshes were given).

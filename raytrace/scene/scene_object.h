@@ -23,6 +23,19 @@ class EmbreeScene;
 inline constexpr uint32_t kTerrainObject = 0;
 inline constexpr uint32_t kSkyObject = 0xFFFFFFFFu;
 
+/// The geometry ids of a scene's object instances (first, first + 1, ...): the `object`
+/// channel value of a pixel from its Frame::geomId, inline for the renderer's per-pixel use.
+struct ObjectIdRange {
+  uint32_t first = 0, count = 0;
+  /// object index + 1 for an object instance id, kSkyObject for RTC_INVALID_GEOMETRY_ID (the
+  /// sky), else kTerrainObject (terrain and trees).
+  uint32_t channel(uint32_t geomId) const {
+    if (geomId == RTC_INVALID_GEOMETRY_ID) return kSkyObject;
+    const uint32_t k = geomId - first;  // wraps to a large value below `first`
+    return k < count ? k + 1 : kTerrainObject;
+  }
+};
+
 /// One placed object: its mesh in z-up object space and the pose of its instance.
 struct SceneObject {
   const ObjectDesc* desc = nullptr;  ///< the scene file's entry (name, file, JSON path)

@@ -423,6 +423,46 @@ void BM_MeshRenderDepthOnly(benchmark::State& state) {
   state.counters["hit_frac"] = double(objectPixels) / double(frame.pixelCount());
 }
 
+// The depth-only render against the bare loop on the town in one loop, so both see the same
+// machine load: each iteration runs the bare loop, then renderInto, on `threads` TBB threads
+// (0 = all). Counters: wall and (with one thread: the calling thread's) CPU milliseconds of
+// each, and their ratio bare / render (the goal's "render >= 0.9 x bare" in rays/s).
+void BM_MeshDepthOnlyVsBare(benchmark::State& state) {
+  const Scene& scene = townScene();
+  const Camera camera = townCamera(int(state.range(0)), int(state.range(1)));
+  const int threads = int(state.range(2));
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  std::vector<float> depth(camera.intrinsics.pixelCount());
+  Frame frame;
+  renderInto(scene, camera, {.depthOnly = true}, frame);  // untimed: the frame's page faults
+  double wall[2] = {0, 0}, cpu[2] = {0, 0};
+  for (auto _ : state) {
+    for (int v = 0; v < 2; ++v) {
+      const double cpuStart = threadCpuSeconds();
+      const auto start = std::chrono::steady_clock::now();
+      if (v == 0) {
+        bareIntersect16(scene, camera, depth);
+      } else {
+        renderInto(scene, camera, {.depthOnly = true}, frame);
+      }
+      wall[v] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      cpu[v] += threadCpuSeconds() - cpuStart;
+    }
+    benchmark::DoNotOptimize(depth.data());
+    benchmark::DoNotOptimize(frame.depth.data());
+  }
+  const double ms = 1e3 / double(state.iterations());
+  state.counters["bare_ms"] = wall[0] * ms;
+  state.counters["render_ms"] = wall[1] * ms;
+  state.counters["render_per_bare"] = wall[0] / wall[1];
+  if (threads == 1) {
+    state.counters["cpu_bare_ms"] = cpu[0] * ms;
+    state.counters["cpu_render_ms"] = cpu[1] * ms;
+    state.counters["cpu_render_per_bare"] = cpu[0] / cpu[1];
+  }
+}
+
 // A generated mesh of `side` x `side` x 2 triangles (a bumpy sheet, shared vertices) as one
 // object; each iteration builds the scene from it (placeObject's checks, the Embree object
 // scene and its instance). Counters per million triangles: build seconds, Embree bytes
@@ -498,6 +538,13 @@ BENCHMARK(BM_ShadedVsDepthOnly)
     ->UseRealTime();
 BENCHMARK(BM_MeshBareIntersect16)->Apply(resolutions);
 BENCHMARK(BM_MeshRenderDepthOnly)->Apply(resolutions);
+BENCHMARK(BM_MeshDepthOnlyVsBare)
+    ->Args({320, 240, 0})
+    ->Args({320, 240, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_MeshBuildPerMillionTriangles)
     ->Arg(708)  // 708^2 x 2 = 1.0M triangles
     ->Unit(benchmark::kMillisecond)
