@@ -27,6 +27,7 @@ include(CMakePackageConfigHelpers)
 find_package(embree 3.13 REQUIRED)
 find_package(OpenEXR 3 REQUIRED)
 find_package(Imath 3 REQUIRED)
+find_package(assimp REQUIRED)  # mesh files (raytrace/scene/mesh_loader.h), linked PRIVATE
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/warpcheckFindOpenImageIO.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/warpcheckLibrary.cmake)
 find_package(glm REQUIRED)

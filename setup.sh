@@ -11,11 +11,14 @@ case "$mode" in run|test|build) ;; *) echo "usage: $0 [run|test|build]" >&2; exi
 
 packages=(build-essential cmake git pkg-config
   libembree-dev libopenexr-dev libimath-dev libopenimageio-dev openimageio-tools libglm-dev
+  libassimp-dev
   libtbb-dev nlohmann-json3-dev libcli11-dev libfmt-dev libgtest-dev libgmock-dev
   libbenchmark-dev ccache python3 python3-numpy
   python3-dev pybind11-dev python3-pybind11 python3-pytest)
 # The report tests load the HTML report in a real headless browser.
 [ "$mode" = test ] && packages+=(chromium)
+# The mesh loader's sweep reads every glTF 2.0 and OBJ sample of assimp's test models.
+[ "$mode" = test ] && packages+=(assimp-testmodels)
 # The sweep tests run shards with GNU parallel and on a real single-node Slurm cluster.
 [ "$mode" = test ] && packages+=(parallel slurm-wlm munge)
 

@@ -1,9 +1,11 @@
 #include <warpcheck/raytrace/io/image_io.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 
@@ -64,24 +66,22 @@ void writeImage16(const std::string& path, int width, int height, int channels,
 
 namespace {
 
-ImageFloat readImageFloatUncaught(const std::string& path) {
-  checkInputFile(path, kMaxImageFileBytes);  // no FIFO or device reaches OpenImageIO
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw InputError(path, "", fmt::format("cannot read image: {}", OIIO::geterror()));
-  const OIIO::ImageSpec& spec = in->spec();
+/// Reads the first subimage of an open image; `name` names it in messages.
+ImageFloat readOpenedImage(OIIO::ImageInput& in, const std::string& name) {
+  const OIIO::ImageSpec& spec = in.spec();
   const long long w = spec.width, h = spec.height;
-  checkImageSize(path, "width", w, "height", h);
+  checkImageSize(name, "width", w, "height", h);
   if (spec.nchannels < 1 || spec.nchannels > kMaxImageChannels || spec.depth > 1) {
-    throw InputError(path, "header",
+    throw InputError(name, "header",
                      fmt::format("{} channels (depth {}) outside 1..{} channels, 2D",
                                  spec.nchannels, spec.depth, kMaxImageChannels));
   }
   ImageFloat image{int(w), int(h), spec.nchannels, {}};
   image.pixels.resize(size_t(w) * size_t(h) * size_t(spec.nchannels));
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data())) {
-    throw InputError(path, "", fmt::format("corrupt or truncated image: {}", in->geterror()));
+  if (!in.read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data())) {
+    throw InputError(name, "", fmt::format("corrupt or truncated image: {}", in.geterror()));
   }
-  in->close();
+  in.close();
   image.colorSpace = spec.get_string_attribute("oiio:ColorSpace");
   image.gamma = spec.get_float_attribute("oiio:Gamma", 0.0f);
   image.channelNames = spec.channelnames;
@@ -90,6 +90,31 @@ ImageFloat readImageFloatUncaught(const std::string& path) {
     image.integerMax = std::ldexp(1.0, int(spec.format.size()) * 8) - 1.0;
   }
   return image;
+}
+
+ImageFloat readImageFloatUncaught(const std::string& path) {
+  checkInputFile(path, kMaxImageFileBytes);  // no FIFO or device reaches OpenImageIO
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw InputError(path, "", fmt::format("cannot read image: {}", OIIO::geterror()));
+  return readOpenedImage(*in, path);
+}
+
+ImageFloat readImageFloatMemoryUncaught(std::string_view bytes, const std::string& name,
+                                        const std::string& formatHint) {
+  if (bytes.size() > kMaxImageFileBytes) {
+    throw InputError(name, "",
+                     fmt::format("{} bytes of image data, above the cap of {} bytes", bytes.size(),
+                                 kMaxImageFileBytes));
+  }
+  // OpenImageIO picks the reader by the name's extension and falls back to trying every
+  // reader that can read from memory.
+  std::string hint = formatHint;
+  std::erase_if(hint, [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); });
+  const std::string proxyName = "memory." + (hint.empty() ? std::string("png") : hint);
+  OIIO::Filesystem::IOMemReader reader(bytes.data(), bytes.size());
+  auto in = OIIO::ImageInput::open(proxyName, nullptr, &reader);
+  if (!in) throw InputError(name, "", fmt::format("cannot read image: {}", OIIO::geterror()));
+  return readOpenedImage(*in, name);
 }
 
 }  // namespace
@@ -101,6 +126,22 @@ ImageFloat readImageFloat(const std::string& path) {
   } catch (const InputError& e) {
     throw InputError(e.file(), e.where(), withLibraryText(e.whatPart(), library.take()));
   }
+}
+
+ImageFloat readImageFloatMemory(std::string_view bytes, const std::string& name,
+                                const std::string& formatHint) {
+  LibraryStderr library;
+  try {
+    return readImageFloatMemoryUncaught(bytes, name, formatHint);
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.where(), withLibraryText(e.whatPart(), library.take()));
+  }
+}
+
+float srgbToLinear(double encoded) {
+  if (!(encoded > 0.0)) return 0.0f;  // also NaN
+  if (encoded >= 1.0) return 1.0f;
+  return float(encoded <= 0.04045 ? encoded / 12.92 : std::pow((encoded + 0.055) / 1.055, 2.4));
 }
 
 uint8_t linearToSrgb8(float linear) {

@@ -6,6 +6,7 @@
 /// format follows the path's extension (.png, .tif, .exr, .jpg, ...).
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <warpcheck/raytrace/render/frame.h>
@@ -41,6 +42,17 @@ struct ImageFloat {
 /// are InputErrors naming the file.
 ImageFloat readImageFloat(const std::string& path);
 inline constexpr int kMaxImageChannels = 16;
+
+/// readImageFloat for an image held in memory (a texture embedded in a mesh file): `bytes` of
+/// at most kMaxImageFileBytes in any format OpenImageIO reads from memory (PNG, JPEG, …;
+/// `formatHint` is a file extension such as "png", "jpg", or empty), `name` names it in
+/// messages.
+ImageFloat readImageFloatMemory(std::string_view bytes, const std::string& name,
+                                const std::string& formatHint);
+
+/// sRGB decoding (the EOTF of IEC 61966-2-1) of an encoded value in [0, 1] to linear light:
+/// c / 12.92 up to 0.04045, ((c + 0.055) / 1.055)^2.4 above; clamped to [0, 1], NaN maps to 0.
+float srgbToLinear(double encoded);
 
 /// sRGB transfer function (IEC 61966-2-1) of a linear value, clamped to [0, 1], as 8 bits
 /// rounded to nearest; NaN maps to 0.

@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/io/strict_json.h>
+#include <warpcheck/raytrace/render/camera.h>
 
 namespace warpcheck {
 
@@ -20,6 +22,14 @@ std::array<double, 3> rgb(JsonObject& o, std::string_view key, std::array<double
   if (!o.has(key)) return fallback;
   const auto v = o.numbers(key, 3, Range::closed(0.0, 1000.0));
   return {v[0], v[1], v[2]};
+}
+
+/// A file named in the scene: relative paths are relative to the scene file's directory.
+std::string resolveAgainstScene(const std::string& file, const std::string& sceneFile) {
+  const std::filesystem::path p(file);
+  return p.is_relative() && !sceneFile.empty()
+             ? (std::filesystem::path(sceneFile).parent_path() / p).string()
+             : file;
 }
 
 TerrainGeometry parseGeometry(JsonObject& o) {
@@ -65,10 +75,7 @@ HeightmapTerrainDesc parseHeightmap(JsonObject& o, const std::string& sceneFile)
   HeightmapTerrainDesc h;
   h.file = o.string("file");
   if (h.file.empty()) o.fail("file", "must not be empty");
-  const std::filesystem::path p(h.file);
-  h.resolvedPath = p.is_relative() && !sceneFile.empty()
-                       ? (std::filesystem::path(sceneFile).parent_path() / p).string()
-                       : h.file;
+  h.resolvedPath = resolveAgainstScene(h.file, sceneFile);
   h.cellM = o.number("cell_m", Range{0.0, kMaxExtentM, true, false});
   h.heightOffsetM = o.number("height_offset_m", 0.0, Range::closed(-kMaxHeightM, kMaxHeightM));
   h.heightScaleM = o.number("height_scale_m", 1.0, Range::closed(-kMaxHeightM, kMaxHeightM));
@@ -127,10 +134,71 @@ ShadingDesc parseShading(JsonObject o) {
   return s;
 }
 
+ObjectTransform parseTransform(JsonObject o) {
+  ObjectTransform t;
+  if (o.has("translation_m")) {
+    const auto v = o.numbers("translation_m", 3, Range::closed(-kMaxCoordinateM, kMaxCoordinateM));
+    t.translationM = {v[0], v[1], v[2]};
+  }
+  if (o.has("rotation_xyzw")) {
+    const auto q = o.numbers("rotation_xyzw", 4, Range::closed(-2.0, 2.0));
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(std::abs(norm - 1.0) <= kUnitQuaternionTolerance)) {
+      o.fail("rotation_xyzw",
+             fmt::format("[{}, {}, {}, {}] has |q| = {:.9g}: must be a unit quaternion "
+                         "(|q| within {:g} of 1)",
+                         q[0], q[1], q[2], q[3], norm, kUnitQuaternionTolerance));
+    }
+    t.rotationXyzw = {q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm};
+  }
+  t.scale = o.number("scale", 1.0, Range{0.0, kMaxObjectScale, true, false});
+  o.finish();
+  return t;
+}
+
+ObjectDesc parseObject(JsonObject o, const std::string& sceneFile) {
+  ObjectDesc d;
+  d.jsonPath = o.path();
+  d.name = o.string("name");
+  if (d.name.empty()) o.fail("name", "must not be empty");
+  d.file = o.string("file");
+  if (d.file.empty()) o.fail("file", "must not be empty");
+  d.resolvedPath = resolveAgainstScene(d.file, sceneFile);
+  d.upAxis = o.choice("up_axis", {"y", "z"}, "y") == "z" ? UpAxis::Z : UpAxis::Y;
+  if (o.has("transform")) d.transform = parseTransform(o.object("transform"));
+  // "motion" belongs to moving objects (a later issue): until then an unknown key.
+  o.finish();
+  return d;
+}
+
+std::vector<ObjectDesc> parseObjects(JsonObject& scene, const std::string& sceneFile) {
+  const nlohmann::json& list = scene.raw("objects");
+  if (!list.is_array()) {
+    scene.fail("objects", fmt::format("expected an array of objects, got {}", shortDump(list)));
+  }
+  if (list.size() > kMaxSceneObjects) {
+    scene.fail("objects",
+               fmt::format("{} objects, above the cap of {}", list.size(), kMaxSceneObjects));
+  }
+  std::vector<ObjectDesc> objects;
+  std::map<std::string, size_t> byName;
+  for (size_t k = 0; k < list.size(); ++k) {
+    const std::string path = fmt::format("{}/{}", scene.pathOf("objects"), k);
+    objects.push_back(parseObject(JsonObject(list[k], scene.file(), path), sceneFile));
+    const auto [it, fresh] = byName.emplace(objects.back().name, k);
+    if (!fresh) {
+      throw InputError(scene.file(), path + "/name",
+                       fmt::format("\"{}\" is already the name of {}/{}: names must be unique",
+                                   objects.back().name, scene.pathOf("objects"), it->second));
+    }
+  }
+  return objects;
+}
+
 }  // namespace
 
 uint64_t SceneDesc::seed() const {
-  if (terrain.type == TerrainDesc::Type::Procedural) return terrain.procedural.seed;
+  if (hasTerrain && terrain.type == TerrainDesc::Type::Procedural) return terrain.procedural.seed;
   return forest ? forest->seed : 0;
 }
 
@@ -143,12 +211,21 @@ SceneDesc parseSceneDesc(const nlohmann::json& json, const std::string& file) {
   d.name = o.has("name") || stem.empty() ? o.string("name") : o.string("name", stem);
   if (d.name.empty()) o.fail("name", "must not be empty");
   d.description = o.string("description", "");
-  d.terrain = parseTerrain(o.object("terrain"), file);
+  if (o.has("objects")) d.objects = parseObjects(o, file);
+  // The terrain is optional once there are objects; a scene of nothing is an error.
+  d.hasTerrain = o.has("terrain") || d.objects.empty();
+  if (d.hasTerrain && !o.has("terrain")) {
+    o.fail("terrain", "missing required key (a scene needs a terrain, objects, or both)");
+  }
+  if (d.hasTerrain) d.terrain = parseTerrain(o.object("terrain"), file);
   // Without an explicit forest seed, derive one from the terrain seed so that a procedural scene
   // is fully determined by one number.
   const uint64_t forestSeed =
       d.terrain.type == TerrainDesc::Type::Procedural ? d.terrain.procedural.seed + 1 : 1;
-  if (o.has("forest")) d.forest = parseForest(o.object("forest"), forestSeed);
+  if (o.has("forest")) {
+    if (!d.hasTerrain) o.fail("forest", "needs a terrain (trees stand on it)");
+    d.forest = parseForest(o.object("forest"), forestSeed);
+  }
   if (o.has("shading")) d.shading = parseShading(o.object("shading"));
   o.finish();
   return d;

@@ -1,8 +1,10 @@
 #pragma once
 /// The scene file (docs/design.md §5, docs/raytrace-notes.md): a strictly validated JSON description
-/// of the terrain (procedural fractal noise or a heightmap image), optional forests and the
-/// shading. Parsing only checks the JSON; heightmap files are read when the Scene is built.
+/// of the terrain (procedural fractal noise or a heightmap image), optional forests, objects
+/// (meshes from files) and the shading. Parsing only checks the JSON; heightmap and mesh files
+/// are read when the Scene is built.
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -75,6 +77,13 @@ struct ShadingDesc {
   double detailScaleM = 2.0;     ///< "detail_scale_m": finest detail wavelength
 };
 
+/// "rotation_xyzw" must have |q| within this of 1 (it is then normalised).
+inline constexpr double kUnitQuaternionTolerance = 1e-6;
+/// "scale" is in (0, kMaxObjectScale].
+inline constexpr double kMaxObjectScale = 1e6;
+/// Most entries in "objects" (each one a mesh file read when the Scene is built).
+inline constexpr size_t kMaxSceneObjects = 100000;
+
 /// An object's file axes: "up_axis" "y" (glTF's rule; a file point (x, y, z) is placed at
 /// (x, −z, y)) or "z" (as is).
 enum class UpAxis { Y, Z };
@@ -83,8 +92,8 @@ enum class UpAxis { Y, Z };
 /// object space (after the up-axis conversion).
 struct ObjectTransform {
   std::array<double, 3> translationM{0, 0, 0};   ///< "translation_m"
-  std::array<double, 4> rotationXyzw{0, 0, 0, 1};  ///< "rotation_xyzw": a unit quaternion
-  double scale = 1;                                ///< "scale": > 0
+  std::array<double, 4> rotationXyzw{0, 0, 0, 1};  ///< "rotation_xyzw": unit (normalised)
+  double scale = 1;                                ///< "scale": in (0, kMaxObjectScale]
 };
 
 /// "objects"[k]: a mesh read from `file` by assimp (mesh_loader.h), placed by `transform`.

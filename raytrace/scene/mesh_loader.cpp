@@ -1,0 +1,643 @@
+#include <warpcheck/raytrace/scene/mesh_loader.h>
+
+#include <assimp/DefaultLogger.hpp>
+#include <assimp/IOStream.hpp>
+#include <assimp/IOSystem.hpp>
+#include <assimp/Importer.hpp>
+#include <assimp/config.h>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <fmt/format.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string_view>
+
+#include <warpcheck/raytrace/io/image_io.h>
+#include <warpcheck/raytrace/io/input_error.h>
+#include <warpcheck/raytrace/io/library_stderr.h>
+#include <warpcheck/raytrace/render/camera.h>
+
+namespace warpcheck {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The loader's one kind of failure; loadMesh turns it into the InputError naming the scene
+/// file and the object's JSON path.
+struct MeshProblem {
+  std::string what;
+};
+
+[[noreturn]] void problem(std::string what) { throw MeshProblem{std::move(what)}; }
+
+// ---------------------------------------------------------------------------------------------
+// Assimp file access: every file assimp opens gets the input-file checks and is read whole
+// (capped) into memory; assimp never touches the file system itself.
+
+class MemoryStream final : public Assimp::IOStream {
+ public:
+  explicit MemoryStream(std::shared_ptr<const std::string> data) : data_(std::move(data)) {}
+  size_t Read(void* buffer, size_t size, size_t count) override {
+    if (size == 0 || count == 0 || pos_ >= data_->size()) return 0;
+    const size_t n = std::min(count, (data_->size() - pos_) / size);
+    std::memcpy(buffer, data_->data() + pos_, n * size);
+    pos_ += n * size;
+    return n;
+  }
+  size_t Write(const void*, size_t, size_t) override { return 0; }
+  aiReturn Seek(size_t offset, aiOrigin origin) override {
+    size_t target = 0;
+    switch (origin) {
+      case aiOrigin_SET:
+        target = offset;
+        break;
+      case aiOrigin_CUR:
+        if (offset > data_->size() - pos_) return aiReturn_FAILURE;
+        target = pos_ + offset;
+        break;
+      case aiOrigin_END:
+        if (offset > data_->size()) return aiReturn_FAILURE;
+        target = data_->size() - offset;
+        break;
+      default:
+        return aiReturn_FAILURE;
+    }
+    if (target > data_->size()) return aiReturn_FAILURE;
+    pos_ = target;
+    return aiReturn_SUCCESS;
+  }
+  size_t Tell() const override { return pos_; }
+  size_t FileSize() const override { return data_->size(); }
+  void Flush() override {}
+
+ private:
+  std::shared_ptr<const std::string> data_;
+  size_t pos_ = 0;
+};
+
+class CheckedIOSystem final : public Assimp::IOSystem {
+ public:
+  bool Exists(const char* file) const override {
+    struct stat st {};
+    return file != nullptr && ::stat(file, &st) == 0;
+  }
+  char getOsSeparator() const override { return '/'; }
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    if (file == nullptr) return nullptr;
+    if (mode != nullptr && std::strpbrk(mode, "wa+") != nullptr) return nullptr;  // read only
+    const std::string path(file);
+    auto it = cache_.find(path);
+    if (it == cache_.end()) {
+      // Exceptions must not cross assimp: a refused file is recorded and reported after
+      // ReadFile returns. A missing file is only noted: assimp decides whether it matters.
+      if (const auto bad = inputFileProblem(path, kMaxMeshFileBytes);
+          bad && *bad == "does not exist") {
+        missing_.push_back(path);
+        return nullptr;
+      }
+      try {
+        auto data = std::make_shared<const std::string>(readInputFile(path, kMaxMeshFileBytes));
+        it = cache_.emplace(path, std::move(data)).first;
+      } catch (const InputError& e) {
+        refused_.push_back(e.what());
+        return nullptr;
+      }
+    }
+    return new MemoryStream(it->second);
+  }
+  void Close(Assimp::IOStream* stream) override { delete stream; }
+
+  /// Files that exist but were refused (FIFO, device, directory, above the cap, unreadable).
+  const std::vector<std::string>& refused() const { return refused_; }
+  /// Files assimp asked for that do not exist.
+  const std::vector<std::string>& missing() const { return missing_; }
+
+ private:
+  std::map<std::string, std::shared_ptr<const std::string>> cache_;
+  std::vector<std::string> refused_, missing_;
+};
+
+/// assimp's log (its process-wide DefaultLogger) while one import runs: warnings and errors
+/// are kept for the messages, nothing is printed.
+class CapturedLog final : public Assimp::LogStream {
+ public:
+  explicit CapturedLog(std::vector<std::string>& lines) : lines_(lines) {}
+  void write(const char* message) override {
+    if (message == nullptr || lines_.size() >= 64) return;
+    std::string line(message);
+    while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+    lines_.push_back(std::move(line));
+  }
+
+ private:
+  std::vector<std::string>& lines_;
+};
+
+/// One import at a time: the logger is global.
+std::mutex& assimpMutex() {
+  static std::mutex m;
+  return m;
+}
+
+/// A log line without assimp's "Warn,  T0: " prefix.
+std::string logText(const std::string& line) {
+  const size_t colon = line.find(": ");
+  return colon == std::string::npos || colon > 12 ? line : line.substr(colon + 2);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Geometry.
+
+glm::dmat4 toGlm(const aiMatrix4x4& m) {
+  glm::dmat4 out(1.0);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) out[c][r] = double(m[r][c]);
+  return out;
+}
+
+bool isFinite(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
+}
+
+std::string nameOf(const aiString& s, std::string_view fallback) {
+  return s.length > 0 ? std::string(s.C_Str()) : std::string(fallback);
+}
+
+std::string meshLabel(const aiScene& scene, unsigned index) {
+  return fmt::format("mesh \"{}\" (#{})", nameOf(scene.mMeshes[index]->mName, ""), index);
+}
+
+struct Instance {
+  unsigned meshIndex = 0;
+  glm::dmat4 transform{1.0};  ///< file space, root to node
+  std::string nodePath;       ///< "/root/child" for messages
+};
+
+void collectInstances(const aiScene& scene, const aiNode* node, const glm::dmat4& parent,
+                      const std::string& parentPath, int depth, std::vector<Instance>& out) {
+  if (node == nullptr) return;
+  const std::string path = parentPath + "/" + nameOf(node->mName, "(unnamed)");
+  if (depth > kMaxMeshNodeDepth) {
+    problem(fmt::format("node \"{}\" is nested deeper than {} levels", path, kMaxMeshNodeDepth));
+  }
+  const glm::dmat4 transform = parent * toGlm(node->mTransformation);
+  if (!isFinite(transform)) {
+    problem(fmt::format("node \"{}\": its transform (times its parents') is not finite", path));
+  }
+  for (unsigned k = 0; k < node->mNumMeshes; ++k) {
+    const unsigned m = node->mMeshes[k];
+    if (m >= scene.mNumMeshes || scene.mMeshes[m] == nullptr) {
+      problem(fmt::format("node \"{}\" refers to mesh #{} of {}", path, m, scene.mNumMeshes));
+    }
+    out.push_back({m, transform, path});
+  }
+  for (unsigned k = 0; k < node->mNumChildren; ++k) {
+    collectInstances(scene, node->mChildren[k], transform, path, depth + 1, out);
+  }
+}
+
+/// Counts of one assimp mesh after the checks.
+struct MeshCheck {
+  size_t triangles = 0;
+  size_t dropped = 0;  ///< point, line (and any non-triangle) primitives
+};
+
+/// Checks one assimp mesh once (however many nodes instance it): indices in range, positions
+/// and UVs finite, material index valid.
+MeshCheck checkMesh(const aiScene& scene, unsigned index) {
+  const aiMesh& mesh = *scene.mMeshes[index];
+  MeshCheck check;
+  if (mesh.mNumFaces > 0 && mesh.mFaces == nullptr) {
+    problem(fmt::format("{}: {} faces without data", meshLabel(scene, index), mesh.mNumFaces));
+  }
+  for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+    const aiFace& face = mesh.mFaces[f];
+    if (face.mNumIndices != 3) {
+      ++check.dropped;
+      continue;
+    }
+    if (face.mIndices == nullptr)
+      problem(fmt::format("{} face {}: no indices", meshLabel(scene, index), f));
+    for (unsigned c = 0; c < 3; ++c) {
+      if (face.mIndices[c] >= mesh.mNumVertices) {
+        problem(fmt::format("{} face {}: index {} is out of range ({} vertices)",
+                            meshLabel(scene, index), f, face.mIndices[c], mesh.mNumVertices));
+      }
+    }
+    ++check.triangles;
+  }
+  if (check.triangles == 0) return check;
+  if (mesh.mVertices == nullptr)
+    problem(fmt::format("{}: no vertex positions", meshLabel(scene, index)));
+  for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+    const aiVector3D& p = mesh.mVertices[v];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+      problem(fmt::format("{} vertex {}: position ({}, {}, {}) is not finite",
+                          meshLabel(scene, index), v, p.x, p.y, p.z));
+    }
+  }
+  if (mesh.mTextureCoords[0] != nullptr) {
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D& t = mesh.mTextureCoords[0][v];
+      if (!std::isfinite(t.x) || !std::isfinite(t.y)) {
+        problem(fmt::format("{} vertex {}: texture coordinate ({}, {}) is not finite",
+                            meshLabel(scene, index), v, t.x, t.y));
+      }
+    }
+  }
+  if (mesh.mMaterialIndex >= scene.mNumMaterials && scene.mNumMaterials > 0) {
+    problem(fmt::format("{}: material #{} of {}", meshLabel(scene, index), mesh.mMaterialIndex,
+                        scene.mNumMaterials));
+  }
+  return check;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Materials and textures.
+
+/// The linear RGB of an image's first three channels (a grey image repeated); integer samples
+/// are sRGB decoded.
+std::vector<float> linearRgb(const ImageFloat& image, const std::string& label) {
+  const size_t n = size_t(image.width) * size_t(image.height);
+  const int ch = image.channels;
+  std::vector<float> rgb(n * 3);
+  std::array<float, 256> lut8{};
+  const bool is8 = image.integerMax == 255.0;
+  if (is8) {
+    for (int code = 0; code < 256; ++code) lut8[size_t(code)] = srgbToLinear(code / 255.0);
+  }
+  for (size_t k = 0; k < n; ++k) {
+    for (int c = 0; c < 3; ++c) {
+      const float v = image.pixels[k * size_t(ch) + size_t(ch >= 3 ? c : 0)];
+      float linear;
+      if (image.integerMax > 0) {
+        const double code = std::round(double(v) * image.integerMax);
+        linear = is8 ? lut8[size_t(std::clamp(code, 0.0, 255.0))]
+                     : srgbToLinear(code / image.integerMax);
+      } else {
+        if (!std::isfinite(v)) {
+          problem(fmt::format("{}: texel ({}, {}) is not finite", label, k % size_t(image.width),
+                              k / size_t(image.width)));
+        }
+        linear = std::max(v, 0.0f);
+      }
+      rgb[k * 3 + size_t(c)] = linear;
+    }
+  }
+  return rgb;
+}
+
+MeshTexture embeddedTexture(const aiTexture& tex, int index) {
+  MeshTexture t;
+  t.file = fmt::format("embedded #{}", index);
+  const std::string label = fmt::format("embedded texture #{}", index);
+  if (tex.pcData == nullptr) problem(label + ": no data");
+  if (tex.mHeight == 0) {
+    // Compressed (PNG, JPEG, …): mWidth bytes.
+    std::string hint(tex.achFormatHint, strnlen(tex.achFormatHint, sizeof tex.achFormatHint));
+    ImageFloat image;
+    try {
+      image = readImageFloatMemory(
+          std::string_view(reinterpret_cast<const char*>(tex.pcData), tex.mWidth), label, hint);
+    } catch (const InputError& e) {
+      problem(e.what());
+    }
+    t.width = image.width;
+    t.height = image.height;
+    t.rgb = linearRgb(image, label);
+    return t;
+  }
+  // Raw BGRA 8-bit texels, sRGB encoded.
+  if (!imageSizeWithinCaps(tex.mWidth, tex.mHeight)) {
+    problem(fmt::format("{}: {} x {} texels, outside the image caps ({} per side, {} in all)",
+                        label, tex.mWidth, tex.mHeight, kMaxImageSide, kMaxImagePixels));
+  }
+  t.width = int(tex.mWidth);
+  t.height = int(tex.mHeight);
+  const size_t n = size_t(t.width) * size_t(t.height);
+  t.rgb.resize(n * 3);
+  std::array<float, 256> lut{};
+  for (int code = 0; code < 256; ++code) lut[size_t(code)] = srgbToLinear(code / 255.0);
+  for (size_t k = 0; k < n; ++k) {
+    const aiTexel& texel = tex.pcData[k];
+    t.rgb[k * 3 + 0] = lut[texel.r];
+    t.rgb[k * 3 + 1] = lut[texel.g];
+    t.rgb[k * 3 + 2] = lut[texel.b];
+  }
+  return t;
+}
+
+MeshTexture externalTexture(const std::string& reference, const std::string& path) {
+  MeshTexture t;
+  t.file = reference;
+  ImageFloat image;
+  try {
+    image = readImageFloat(path);
+  } catch (const InputError& e) {
+    problem(fmt::format("texture \"{}\": {}", reference, e.what()));
+  }
+  t.width = image.width;
+  t.height = image.height;
+  t.rgb = linearRgb(image, fmt::format("texture \"{}\"", reference));
+  return t;
+}
+
+class MaterialReader {
+ public:
+  MaterialReader(const aiScene& scene, const std::string& meshFile, Mesh& mesh)
+      : scene_(scene), directory_(fs::path(meshFile).parent_path()), mesh_(mesh) {
+    std::string ext = fs::path(meshFile).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    gltf_ = ext == ".gltf" || ext == ".glb";
+  }
+
+  MeshMaterial read(unsigned index) {
+    const aiMaterial* mat = scene_.mMaterials[index];
+    MeshMaterial m;
+    if (mat == nullptr) return m;
+    aiString name;
+    if (mat->Get(AI_MATKEY_NAME, name) == AI_SUCCESS) m.name = name.C_Str();
+    const std::string label = fmt::format("material \"{}\" (#{})", m.name, index);
+    m.texture = texture(*mat, label);
+    aiColor4D base;
+    aiColor3D diffuse;
+    std::optional<glm::dvec3> colour;
+    if (mat->Get(AI_MATKEY_BASE_COLOR, base) == AI_SUCCESS) {
+      colour = glm::dvec3(base.r, base.g, base.b);
+    } else if (mat->Get(AI_MATKEY_COLOR_DIFFUSE, diffuse) == AI_SUCCESS) {
+      colour = glm::dvec3(diffuse.r, diffuse.g, diffuse.b);
+    }
+    // assimp's stand-in for geometry without a material gets the project's default grey:
+    // "DefaultMaterial" (OBJ, …), and for glTF the unnamed material it always appends last.
+    const bool standIn = m.name == AI_DEFAULT_MATERIAL_NAME ||
+                         (gltf_ && m.name.empty() && index + 1 == scene_.mNumMaterials);
+    if (standIn && m.texture < 0) {
+      colour.reset();
+      m.name = "default";
+    }
+    if (colour) {
+      const glm::dvec3 c = *colour;
+      if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.z) || c.x < 0 || c.y < 0 ||
+          c.z < 0) {
+        problem(fmt::format("{}: base colour ({}, {}, {}) must be finite and >= 0", label, c.x, c.y,
+                            c.z));
+      }
+      m.baseColor = glm::vec3(glm::min(c, glm::dvec3(1.0)));
+    }
+    return m;
+  }
+
+ private:
+  int texture(const aiMaterial& mat, const std::string& label) {
+    aiString path;
+    bool found = false;
+    for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
+      if (mat.GetTextureCount(type) > 0 && mat.GetTexture(type, 0, &path) == AI_SUCCESS &&
+          path.length > 0) {
+        found = true;
+        break;
+      }
+    }
+    if (!found) return -1;
+    const std::string reference = path.C_Str();
+    const auto [embedded, embeddedIndex] = scene_.GetEmbeddedTextureAndIndex(path.C_Str());
+    std::string key;
+    if (embedded != nullptr) {
+      key = fmt::format("*{}", embeddedIndex);
+    } else if (reference[0] == '*') {
+      problem(
+          fmt::format("{}: texture \"{}\" names an embedded texture the file does not hold "
+                      "({} embedded)",
+                      label, reference, scene_.mNumTextures));
+    } else {
+      key = externalPath(reference);
+    }
+    if (const auto it = byKey_.find(key); it != byKey_.end()) return it->second;
+    try {
+      mesh_.textures.push_back(embedded != nullptr ? embeddedTexture(*embedded, embeddedIndex)
+                                                   : externalTexture(reference, key));
+    } catch (const MeshProblem& e) {
+      problem(fmt::format("{}: {}", label, e.what));
+    }
+    const int index = int(mesh_.textures.size()) - 1;
+    byKey_.emplace(key, index);
+    return index;
+  }
+
+  /// An external texture's path: relative to the mesh file; Windows separators (OBJ files
+  /// exported on Windows: "map_Kd .\\wood.jpg") as '/'; a glTF URI's %XX escapes decoded when
+  /// the name as written does not exist.
+  std::string externalPath(std::string reference) const {
+    std::replace(reference.begin(), reference.end(), '\\', '/');
+    const auto resolve = [&](const std::string& r) {
+      const fs::path p(r);
+      return (p.is_relative() ? directory_ / p : p).lexically_normal().string();
+    };
+    std::string path = resolve(reference);
+    if (gltf_ && reference.find('%') != std::string::npos &&
+        inputFileProblem(path, kMaxImageFileBytes) ==
+            std::optional<std::string>("does not exist")) {
+      std::string decoded;
+      for (size_t i = 0; i < reference.size(); ++i) {
+        if (reference[i] == '%' && i + 2 < reference.size() &&
+            std::isxdigit(static_cast<unsigned char>(reference[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(reference[i + 2]))) {
+          decoded += char(std::stoi(reference.substr(i + 1, 2), nullptr, 16));
+          i += 2;
+        } else {
+          decoded += reference[i];
+        }
+      }
+      path = resolve(decoded);
+    }
+    return path;
+  }
+
+  const aiScene& scene_;
+  fs::path directory_;
+  Mesh& mesh_;
+  bool gltf_ = false;
+  std::map<std::string, int> byKey_;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+const aiScene* importScene(Assimp::Importer& importer, CheckedIOSystem& io,
+                           const std::string& path) {
+  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                         aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+  // No bone "skeleton meshes" invented for files without meshes.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_NO_SKELETON_MESHES, true);
+  const aiScene* scene = nullptr;
+  std::string caught;
+  std::vector<std::string> warnings, errors;
+  {
+    const std::lock_guard<std::mutex> lock(assimpMutex());
+    Assimp::DefaultLogger::create("", Assimp::Logger::NORMAL, 0);
+    Assimp::DefaultLogger::get()->attachStream(new CapturedLog(warnings), Assimp::Logger::Warn);
+    Assimp::DefaultLogger::get()->attachStream(new CapturedLog(errors), Assimp::Logger::Err);
+    LibraryStderr library;  // anything assimp prints past its logger
+    scene = importer.ReadFile(path, flags);
+    caught = library.take();
+    Assimp::DefaultLogger::kill();  // deletes the streams
+  }
+  if (!io.refused().empty()) {
+    problem(fmt::format("a file it needs was refused: {}", io.refused().front()));
+  }
+  if (scene == nullptr) {
+    std::string reason = importer.GetErrorString();
+    if (reason.empty()) reason = "no reason given";
+    std::string what = fmt::format("assimp cannot read it: {}", reason);
+    if (!io.missing().empty()) {
+      what += fmt::format(" (it needs \"{}\", which does not exist)", io.missing().front());
+    }
+    for (const std::string& line : errors) {
+      const std::string text = logText(line);
+      if (what.find(text) == std::string::npos) what += "; " + text;
+    }
+    problem(withLibraryText(what, caught));
+  }
+  // Importers that drop bad faces and carry on (glTF: "Some faces had out-of-range indices.
+  // Those faces were dropped."): the file is broken, so is the mesh.
+  for (const std::string& line : warnings) {
+    const std::string text = logText(line);
+    if (text.find("out-of-range") != std::string::npos ||
+        text.find("out of range") != std::string::npos) {
+      problem(fmt::format("assimp dropped faces: {}", text));
+    }
+  }
+  return scene;
+}
+
+Mesh buildMesh(const aiScene& scene, const std::string& path, UpAxis upAxis) {
+  Mesh mesh;
+  mesh.file = path;
+
+  // Meshes, checked once each.
+  std::vector<MeshCheck> checks(scene.mNumMeshes);
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    if (scene.mMeshes == nullptr || scene.mMeshes[m] == nullptr) {
+      problem(fmt::format("mesh #{} is missing", m));
+    }
+    checks[m] = checkMesh(scene, m);
+  }
+
+  // Instances (node hierarchy flattened) and their totals, capped before anything is copied.
+  std::vector<Instance> instances;
+  collectInstances(scene, scene.mRootNode, glm::dmat4(1.0), "", 0, instances);
+  size_t triangles = 0, vertices = 0, dropped = 0;
+  for (const Instance& inst : instances) {
+    const MeshCheck& c = checks[inst.meshIndex];
+    dropped += c.dropped;
+    if (c.triangles == 0) continue;
+    triangles += c.triangles;
+    vertices += scene.mMeshes[inst.meshIndex]->mNumVertices;
+    if (triangles > kMaxMeshTriangles || vertices > kMaxMeshVertices) {
+      problem(
+          fmt::format("more than {} triangles or {} vertices once its nodes are flattened "
+                      "(the caps kMaxMeshTriangles, kMaxMeshVertices)",
+                      kMaxMeshTriangles, kMaxMeshVertices));
+    }
+  }
+  if (triangles == 0) {
+    problem(
+        fmt::format("holds no triangles ({} meshes in {} node instances; {} point or line "
+                    "primitives dropped)",
+                    scene.mNumMeshes, instances.size(), dropped));
+  }
+
+  // Materials (all of them, so that MeshPart::material is assimp's index).
+  MaterialReader materials(scene, path, mesh);
+  for (unsigned k = 0; k < scene.mNumMaterials; ++k) mesh.materials.push_back(materials.read(k));
+  if (mesh.materials.empty())
+    mesh.materials.push_back(MeshMaterial{"default", glm::vec3(0.8f), -1});
+
+  // Parts: one per material with triangles, instances appended in traversal order.
+  std::vector<MeshPart> byMaterial(mesh.materials.size());
+  std::vector<bool> hasUvs(mesh.materials.size(), false);
+  for (const Instance& inst : instances) {
+    const aiMesh& am = *scene.mMeshes[inst.meshIndex];
+    if (checks[inst.meshIndex].triangles > 0 && am.mTextureCoords[0] != nullptr) {
+      hasUvs[std::min<size_t>(am.mMaterialIndex, mesh.materials.size() - 1)] = true;
+    }
+  }
+  for (const Instance& inst : instances) {
+    const aiMesh& am = *scene.mMeshes[inst.meshIndex];
+    if (checks[inst.meshIndex].triangles == 0) continue;
+    const size_t material = std::min<size_t>(am.mMaterialIndex, mesh.materials.size() - 1);
+    MeshPart& part = byMaterial[material];
+    const size_t base = part.positions.size();
+    for (unsigned v = 0; v < am.mNumVertices; ++v) {
+      const aiVector3D& p = am.mVertices[v];
+      const glm::dvec4 q = inst.transform * glm::dvec4(double(p.x), double(p.y), double(p.z), 1.0);
+      const glm::dvec3 z = upAxis == UpAxis::Y ? glm::dvec3(q.x, -q.z, q.y) : glm::dvec3(q);
+      for (int axis = 0; axis < 3; ++axis) {
+        if (!(std::abs(z[axis]) <= kMaxCoordinateM)) {
+          problem(fmt::format(
+              "{} vertex {} in node \"{}\": placed at ({}, {}, {}), beyond "
+              "±{:g} m (kMaxCoordinateM)",
+              meshLabel(scene, inst.meshIndex), v, inst.nodePath, z.x, z.y, z.z, kMaxCoordinateM));
+        }
+      }
+      part.positions.emplace_back(float(z.x), float(z.y), float(z.z));
+    }
+    if (hasUvs[material]) {
+      if (am.mTextureCoords[0] != nullptr) {
+        for (unsigned v = 0; v < am.mNumVertices; ++v) {
+          const aiVector3D& t = am.mTextureCoords[0][v];
+          part.uvs.emplace_back(t.x, 1.0f - t.y);  // assimp's v = 0 is the bottom row
+        }
+      } else {
+        part.uvs.resize(part.positions.size(), glm::vec2(0.0f));
+      }
+    }
+    for (unsigned f = 0; f < am.mNumFaces; ++f) {
+      const aiFace& face = am.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      part.triangles.emplace_back(uint32_t(base + face.mIndices[0]),
+                                  uint32_t(base + face.mIndices[1]),
+                                  uint32_t(base + face.mIndices[2]));
+    }
+  }
+  for (size_t k = 0; k < byMaterial.size(); ++k) {
+    if (byMaterial[k].triangles.empty()) continue;
+    byMaterial[k].material = uint32_t(k);
+    mesh.parts.push_back(std::move(byMaterial[k]));
+  }
+  return mesh;
+}
+
+}  // namespace
+
+Mesh loadMesh(const ObjectDesc& object, const std::string& sceneFile) {
+  const std::string where = object.jsonPath + "/file";
+  const std::string& path = object.resolvedPath.empty() ? object.file : object.resolvedPath;
+  try {
+    if (const auto bad = inputFileProblem(path, kMaxMeshFileBytes)) problem(*bad);
+    Assimp::Importer importer;
+    auto* io = new CheckedIOSystem;  // owned by the importer
+    importer.SetIOHandler(io);
+    const aiScene* scene = importScene(importer, *io, path);
+    return buildMesh(*scene, path, object.upAxis);
+  } catch (const MeshProblem& e) {
+    throw InputError(sceneFile, where, fmt::format("mesh file \"{}\": {}", object.file, e.what));
+  }
+}
+
+}  // namespace warpcheck
