@@ -5,17 +5,27 @@
 
 namespace warpcheck {
 
+namespace {
+
+/// Texel index of coordinate `t` on a side of `n` texels, wrapping (REPEAT): floor(fract(t) · n),
+/// clamped to n − 1 (fract(t) · n may round up to n for t just below an integer). A non-finite
+/// coordinate gives texel 0.
+int wrapTexel(float t, int n) {
+  if (!std::isfinite(t)) return 0;
+  const double f = double(t) - std::floor(double(t));  // exact for a float t: in [0, 1)
+  return std::clamp(int(std::floor(f * double(n))), 0, n - 1);
+}
+
+}  // namespace
+
 glm::vec3 MeshTexture::sample(glm::vec2 uv) const {
-  // REPEAT wrapping: fract maps every u (negative too) into [0, 1); the clamp catches
-  // fract's rounding up to exactly 1 for tiny negative inputs.
-  const auto texel = [](float t, int size) {
-    const float f = t - std::floor(t);
-    return std::clamp(int(f * float(size)), 0, size - 1);
-  };
-  if (width <= 0 || height <= 0 || !std::isfinite(uv.x) || !std::isfinite(uv.y))
-    return glm::vec3(1.0f);
-  const size_t k = size_t(texel(uv.y, height)) * size_t(width) + size_t(texel(uv.x, width));
-  return {rgb[3 * k], rgb[3 * k + 1], rgb[3 * k + 2]};
+  if (width < 1 || height < 1 || rgb.size() < size_t(width) * size_t(height) * 3) {
+    return glm::vec3(1.0f);  // no texels: the base colour alone
+  }
+  const size_t i = size_t(wrapTexel(uv.x, width));
+  const size_t j = size_t(wrapTexel(uv.y, height));
+  const float* texel = &rgb[(j * size_t(width) + i) * 3];
+  return {texel[0], texel[1], texel[2]};
 }
 
 size_t Mesh::triangleCount() const {

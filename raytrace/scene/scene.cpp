@@ -12,6 +12,7 @@
 #include <warpcheck/raytrace/scene/forest.h>
 #include <warpcheck/raytrace/scene/heightfield.h>
 #include <warpcheck/raytrace/scene/heightfield_tracer.h>
+#include <warpcheck/raytrace/scene/mesh_loader.h>
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/render/shading.h>
 
@@ -42,11 +43,7 @@ void fillTerrainVertices(const Heightfield& hf, float* xyz) {
 std::vector<Mesh> loadObjectMeshes(const SceneDesc& desc) {
   std::vector<Mesh> meshes;
   meshes.reserve(desc.objects.size());
-  for (const ObjectDesc& object : desc.objects) {
-    // TODO(issue 22): mesh_loader.h's loadMesh once the loader branch is merged.
-    throw InputError(desc.file, object.jsonPath + "/file",
-                     fmt::format("\"{}\": this build cannot read mesh files yet", object.file));
-  }
+  for (const ObjectDesc& object : desc.objects) meshes.push_back(loadMesh(object, desc.file));
   return meshes;
 }
 
