@@ -27,6 +27,8 @@
 #include <xmmintrin.h>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -47,6 +49,8 @@
 
 namespace warpcheck {
 namespace {
+
+namespace fs = std::filesystem;
 
 const std::string kHills = std::string(WARPCHECK_SOURCE_DIR) + "/scenes/hills.json";
 
@@ -397,6 +401,19 @@ Camera townCamera(int width, int height) {
   return camera;
 }
 
+// The shipped scenes/town.json (28 assets read by assimp, no terrain) and the first camera of
+// scenes/paths/town.json (30 m up at the south end of the main road, pitched 15 deg down).
+const Scene& shippedTown() {
+  static const Scene scene = Scene::load(std::string(WARPCHECK_SOURCE_DIR) + "/scenes/town.json");
+  return scene;
+}
+Camera shippedTownCamera(int width, int height) {
+  Camera camera;
+  camera.intrinsics = Intrinsics::fromHfov(width, height, 60.0);
+  camera.worldFromCamera = poseFromHeadingPitchRoll({200.0, 40.0, 30.0}, 0.0, -15.0, 0.0);
+  return camera;
+}
+
 void BM_MeshBareIntersect16(benchmark::State& state) {
   const Scene& scene = townScene();
   const Camera camera = townCamera(int(state.range(0)), int(state.range(1)));
@@ -427,9 +444,12 @@ void BM_MeshRenderDepthOnly(benchmark::State& state) {
 // machine load: each iteration runs the bare loop, then renderInto, on `threads` TBB threads
 // (0 = all). Counters: wall and (with one thread: the calling thread's) CPU milliseconds of
 // each, and their ratio bare / render (the goal's "render >= 0.9 x bare" in rays/s).
+// Fourth argument: 0 = the generated town of boxes, 1 = the shipped scenes/town.json.
 void BM_MeshDepthOnlyVsBare(benchmark::State& state) {
-  const Scene& scene = townScene();
-  const Camera camera = townCamera(int(state.range(0)), int(state.range(1)));
+  const bool shipped = state.range(3) == 1;
+  const Scene& scene = shipped ? shippedTown() : townScene();
+  const Camera camera = shipped ? shippedTownCamera(int(state.range(0)), int(state.range(1)))
+                                : townCamera(int(state.range(0)), int(state.range(1)));
   const int threads = int(state.range(2));
   std::optional<tbb::global_control> limit;
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
@@ -518,6 +538,38 @@ void BM_MeshBuildPerMillionTriangles(benchmark::State& state) {
   state.counters["peak_rss_MB"] = peakRssMegabytes();
 }
 
+// The same sheet read from an OBJ file by Scene::load (assimp, the loader's checks and
+// conversions, then the build): seconds per million triangles of each phase, and the peak
+// RSS of the process (which also holds whatever scenes earlier benchmarks built).
+void BM_MeshFileLoadPerMillionTriangles(benchmark::State& state) {
+  const fs::path dir = fs::temp_directory_path() / "warpcheck_bench_sheet";
+  fs::create_directories(dir);
+  const Mesh mesh = sheetMesh(int(state.range(0)));
+  {
+    std::ofstream obj(dir / "sheet.obj");
+    for (const glm::vec3& p : mesh.parts[0].positions) obj << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+    for (const glm::uvec3& t : mesh.parts[0].triangles)
+      obj << "f " << t.x + 1 << ' ' << t.y + 1 << ' ' << t.z + 1 << '\n';
+    std::ofstream(dir / "scene.json")
+        << R"({"name": "sheet", "objects": [{"name": "sheet", "file": "sheet.obj", "up_axis": "z"}]})";
+  }
+  double load = 0, build = 0, total = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const Scene scene = Scene::load((dir / "scene.json").string());
+    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    load += scene.meshLoadSeconds();
+    build += scene.buildSeconds();
+  }
+  const double millions = double(mesh.triangleCount()) / 1e6, n = double(state.iterations());
+  state.counters["file_MB"] = double(fs::file_size(dir / "sheet.obj")) / 1e6;
+  state.counters["load_s_per_Mtri"] = load / n / millions;
+  state.counters["build_s_per_Mtri"] = build / n / millions;
+  state.counters["scene_s_per_Mtri"] = total / n / millions;
+  state.counters["peak_rss_MB"] = peakRssMegabytes();
+  fs::remove_all(dir);
+}
+
 void resolutions(benchmark::internal::Benchmark* b) {
   b->Args({320, 240})->Args({1920, 1080})->Unit(benchmark::kMillisecond)->UseRealTime();
 }
@@ -539,10 +591,8 @@ BENCHMARK(BM_ShadedVsDepthOnly)
 BENCHMARK(BM_MeshBareIntersect16)->Apply(resolutions);
 BENCHMARK(BM_MeshRenderDepthOnly)->Apply(resolutions);
 BENCHMARK(BM_MeshDepthOnlyVsBare)
-    ->Args({320, 240, 0})
-    ->Args({320, 240, 1})
-    ->Args({1920, 1080, 0})
-    ->Args({1920, 1080, 1})
+    ->ArgsProduct({{320}, {240}, {0, 1}, {0, 1}})
+    ->ArgsProduct({{1920}, {1080}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 BENCHMARK(BM_MeshBuildPerMillionTriangles)
@@ -550,6 +600,11 @@ BENCHMARK(BM_MeshBuildPerMillionTriangles)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(3);
+BENCHMARK(BM_MeshFileLoadPerMillionTriangles)
+    ->Arg(708)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
 BENCHMARK(BM_SceneBuild)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK_CAPTURE(BM_TerrainGeometry, grid, std::string("grid"))
     ->Unit(benchmark::kMillisecond)

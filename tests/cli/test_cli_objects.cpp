@@ -125,7 +125,7 @@ TEST_F(CliObjectsTest, DatasetWithoutTerrain) {
     "camera": {"width": 32, "height": 24, "hfov_deg": 40},
     "start": {"position_m": [0, -20, 0], "heading_deg": 0, "pitch_deg": 0, "roll_deg": 0},
     "ego_velocity": {"tx_kmh": 36}})");
-  RunResult r = run("dataset '" + scene + "' --path '" + good + "' --out '" + path("ds") + "'");
+  RunResult r = run("dataset '" + scene + "' '" + good + "' --out '" + path("ds") + "'");
   ASSERT_EQ(r.exitCode, 0) << r.err;
   const Frame f = readFrameExr(path("ds/frames/000000.exr"));
   EXPECT_EQ(f.object[12 * 32 + 16], 1u);
@@ -137,7 +137,7 @@ TEST_F(CliObjectsTest, DatasetWithoutTerrain) {
     "camera": {"width": 32, "height": 24, "hfov_deg": 40},
     "start": {"position_m": [0, -20], "altitude_agl_m": 10, "heading_deg": 0},
     "ego_velocity": {"tx_kmh": 36}})");
-  r = run("dataset '" + scene + "' --path '" + agl + "' --out '" + path("ds2") + "'");
+  r = run("dataset '" + scene + "' '" + agl + "' --out '" + path("ds2") + "'");
   EXPECT_EQ(r.exitCode, 2) << r.err;
   EXPECT_NE(r.err.find("agl.json"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("altitude_agl_m"), std::string::npos) << r.err;
