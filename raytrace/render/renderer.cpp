@@ -79,7 +79,8 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
   if (!tracer) {  // no terrain (or no fallback): only a hit at a non-finite distance is undone
     for (int k = 0; k < kPacketSize; ++k) {
-      if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && !std::isfinite(rh.ray.tfar[k])) {
+      const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      if (valid[k] && hit && !std::isfinite(rh.ray.tfar[k])) {
         rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
         rh.ray.tfar[k] = tFar;
       }
@@ -232,7 +233,8 @@ struct TileRenderer {
       for (int col = 0; col < kPacketSide; ++col) {
         const int k = row * kPacketSide + col;
         if (!valid[k]) continue;
-        const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && std::isfinite(rh.ray.tfar[k]);
+        const bool hit =
+            rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && std::isfinite(rh.ray.tfar[k]);
         const uint32_t id = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
         depth[first + col] = hit ? rh.ray.tfar[k] : kInf;
         geomId[first + col] = id;

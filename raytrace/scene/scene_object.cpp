@@ -32,7 +32,8 @@ struct MeshProblem {
 void checkPart(const MeshProblem& m, size_t index, const MeshPart& part) {
   const size_t n = part.positions.size();
   // Embree indexes vertices with 32-bit unsigned integers.
-  if (n > size_t(UINT32_MAX)) m.fail(fmt::format("part {} has {} vertices (at most 2^32 - 1)", index, n));
+  if (n > size_t(UINT32_MAX))
+    m.fail(fmt::format("part {} has {} vertices (at most 2^32 - 1)", index, n));
   for (size_t v = 0; v < n; ++v) {
     if (!finite(part.positions[v])) {
       const glm::vec3& p = part.positions[v];

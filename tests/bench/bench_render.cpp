@@ -473,6 +473,9 @@ void BM_MeshDepthOnlyVsBare(benchmark::State& state) {
     benchmark::DoNotOptimize(frame.depth.data());
   }
   const double ms = 1e3 / double(state.iterations());
+  state.counters["triangles"] = double(scene.objectTriangleCount());
+  state.counters["mesh_load_s"] = scene.meshLoadSeconds();
+  state.counters["build_s"] = scene.buildSeconds();
   state.counters["bare_ms"] = wall[0] * ms;
   state.counters["render_ms"] = wall[1] * ms;
   state.counters["render_per_bare"] = wall[0] / wall[1];
@@ -495,7 +498,8 @@ Mesh sheetMesh(int side) {
   part.positions.reserve(size_t(side + 1) * size_t(side + 1));
   for (int j = 0; j <= side; ++j)
     for (int i = 0; i <= side; ++i)
-      part.positions.push_back({float(i), float(j), float(std::sin(0.05 * i) * std::cos(0.07 * j))});
+      part.positions.push_back(
+          {float(i), float(j), float(std::sin(0.05 * i) * std::cos(0.07 * j))});
   part.triangles.reserve(2 * size_t(side) * size_t(side));
   for (int j = 0; j < side; ++j) {
     for (int i = 0; i < side; ++i) {
@@ -547,11 +551,13 @@ void BM_MeshFileLoadPerMillionTriangles(benchmark::State& state) {
   const Mesh mesh = sheetMesh(int(state.range(0)));
   {
     std::ofstream obj(dir / "sheet.obj");
-    for (const glm::vec3& p : mesh.parts[0].positions) obj << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
+    for (const glm::vec3& p : mesh.parts[0].positions)
+      obj << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
     for (const glm::uvec3& t : mesh.parts[0].triangles)
       obj << "f " << t.x + 1 << ' ' << t.y + 1 << ' ' << t.z + 1 << '\n';
     std::ofstream(dir / "scene.json")
-        << R"({"name": "sheet", "objects": [{"name": "sheet", "file": "sheet.obj", "up_axis": "z"}]})";
+        << R"({"name": "sheet", "objects": [)"
+        << R"({"name": "sheet", "file": "sheet.obj", "up_axis": "z"}]})";
   }
   double load = 0, build = 0, total = 0;
   for (auto _ : state) {

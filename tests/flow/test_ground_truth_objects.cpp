@@ -77,8 +77,8 @@ Tally checkOcclusion(const Scene& scene, const Camera& base, const Camera& targe
       const size_t k = size_t(j) * frame.width + i;
       const auto cls = PixelClass(gt.mask[k]);
       if (cls != PixelClass::Visible && cls != PixelClass::Occluded) continue;
-      const glm::dvec3 p = glm::dvec3(base.worldFromCamera *
-                                      glm::dvec4(base.unproject({i + 0.5, j + 0.5}, frame.depth[k]), 1.0));
+      const glm::dvec3 pc = base.unproject({i + 0.5, j + 0.5}, frame.depth[k]);
+      const glm::dvec3 p = glm::dvec3(base.worldFromCamera * glm::dvec4(pc, 1.0));
       const glm::dvec3 d = p - o;
       const auto inner = intersectBox(o, d, lo + pad, hi - pad);
       const auto outer = intersectBox(o, d, lo - pad, hi + pad);

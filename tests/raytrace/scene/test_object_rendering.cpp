@@ -1,7 +1,7 @@
-// Rendering scene objects (issue 22): meshes placed by their transforms, traced as Embree instances,
-// shaded from their materials, marked in the `object` buffer — closed forms first: ray/box
-// depth for a cube on a flat terrain and for a rotated, scaled, translated cube; the
-// instance's rotation on normals; barycentric UVs; out-of-view objects leave frames
+// Rendering scene objects (issue 22): meshes placed by their transforms, traced as Embree
+// instances, shaded from their materials, marked in the `object` buffer — closed forms
+// first: ray/box depth for a cube on a flat terrain and for a rotated, scaled, translated
+// cube; the instance's rotation on normals; barycentric UVs; out-of-view objects leave frames
 // bit-identical; rays exactly through a cube's edges and vertices never leak.
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -292,7 +292,8 @@ TEST(SceneObjects, OutOfViewObjectsLeaveFramesBitIdentical) {
   const SceneDesc bare = parseSceneDesc(j, "hills.json");
   const SceneDesc hidden = withObjects(
       bare, {objectDesc("below", {500.0, 500.0, -4000.0}, 30.0),
-             objectDesc("far", {-5000.0, -6000.0, -3000.0}, 100.0, {0.0, 0.0, 0.38268343, 0.92387953})});
+             objectDesc("far", {-5000.0, -6000.0, -3000.0}, 100.0,
+                        {0.0, 0.0, 0.38268343, 0.92387953})});
   const Scene a(bare);
   const Scene b(hidden, std::vector<Mesh>{boxMesh(), boxMesh()});
   ASSERT_EQ(a.terrainGeomId(), b.terrainGeomId());
@@ -315,8 +316,8 @@ TEST(SceneObjects, OutOfViewObjectsLeaveFramesBitIdentical) {
   for (size_t k = 0; k < fa.pixelCount(); ++k) {
     const int i = int(k % 80), jj = int(k / 80);
     const float z = std::isinf(fa.depth[k]) ? 1e4f : fa.depth[k];
-    const glm::dvec3 p = glm::dvec3(base.worldFromCamera *
-                                    glm::dvec4(base.directionAt(i + 0.5, jj + 0.5) * double(z), 1.0));
+    const glm::dvec3 pc = base.directionAt(i + 0.5, jj + 0.5) * double(z);
+    const glm::dvec3 p = glm::dvec3(base.worldFromCamera * glm::dvec4(pc, 1.0));
     dirs.emplace_back(p - target.position());
   }
   std::vector<uint8_t> valid(dirs.size(), 1), occA(dirs.size()), occB(dirs.size());
@@ -475,7 +476,8 @@ LeakCount traceAligned(const Scene& scene, const glm::dmat3& rot, const glm::dve
 
 void expectNoLeaks(const LeakCount& c, const char* label) {
   for (const size_t k : c.bad) ADD_FAILURE() << label << " ray " << k << " (type " << k % 3 << ")";
-  testing::Test::RecordProperty(std::string(label) + "_worst_t_error", fmt::format("{:.3g}", c.worst));
+  testing::Test::RecordProperty(std::string(label) + "_worst_t_error",
+                                fmt::format("{:.3g}", c.worst));
 }
 
 TEST(SceneObjects, EdgeAndVertexAlignedRaysNeverLeak) {
