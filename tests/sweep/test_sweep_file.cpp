@@ -98,6 +98,23 @@ TEST_F(SweepFileTest, AbsoluteSpeedKeepsTheDirectionAndOtherAxesChangeTheFiles) 
   EXPECT_EQ(s.jobs[0].axisText[1], "30kmh");
 }
 
+// A scene with objects: the job's scene (written elsewhere) names the mesh files by paths
+// that do not depend on where; a scene_seed on a scene without terrain is an error.
+TEST_F(SweepFileTest, ObjectFilesAreResolvedAndSeedNeedsATerrain) {
+  write("town.json", R"({"name": "t", "objects": [{"name": "a", "file": "assets/a.obj"},
+    {"name": "b", "file": "/abs/b.glb"}]})");
+  const SweepSpec s =
+      parse(R"({"axes": {"dof": ["Tz"], "refresh": [4], "scene": ["town.json"]}})");
+  ASSERT_EQ(s.jobs.size(), 1u);
+  const json& objects = s.jobs[0].config["scene"]["objects"];
+  EXPECT_EQ(objects[0]["file"], (dir_ / "assets/a.obj").lexically_normal().string());
+  EXPECT_EQ(objects[1]["file"], "/abs/b.glb");
+  const InputError e =
+      errorOf(R"({"axes": {"dof": ["Tz"], "refresh": [4], "scene": ["town.json"],
+                        "scene_seed": [3]}})");
+  EXPECT_NE(std::string(e.what()).find("has none"), std::string::npos) << e.what();
+}
+
 TEST_F(SweepFileTest, TheSameJobInTwoSweepsHasTheSameId) {
   const SweepSpec a = parse(kGrid);
   const SweepSpec b = loadSweep(write("other.json", R"({"name": "other", "frames": 3,
