@@ -77,6 +77,16 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
   hitLanes = 0;
   ExactFallbackCounts counts;
   const HeightfieldTracer* tracer = scene.exactTerrainFallback();
+  if (!tracer) {  // no terrain (or no fallback): only a hit at a non-finite distance is undone
+    for (int k = 0; k < kPacketSize; ++k) {
+      const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+      if (valid[k] && hit && !std::isfinite(rh.ray.tfar[k])) {
+        rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+        rh.ray.tfar[k] = tFar;
+      }
+    }
+    return counts;
+  }
   // With a fan, the plain misses' side tests go as one batch (mayChangeSideLanes: the same
   // decisions as mayChangeSide lane by lane).
   uint32_t plainMisses = 0, mayChangeLanes = 0;
@@ -91,7 +101,6 @@ ExactFallbackCounts retraceTerrainMisses(const Scene& scene, const int valid[kPa
     const bool plainMiss = rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
     rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;  // a hit at a non-finite distance is no hit
     rh.ray.tfar[k] = tFar;
-    if (!tracer) continue;
     const glm::dvec3 o(rh.ray.org_x[k], rh.ray.org_y[k], rh.ray.org_z[k]);
     const glm::dvec3 d(rh.ray.dir_x[k], rh.ray.dir_y[k], rh.ray.dir_z[k]);
     const double tNear = rh.ray.tnear[k];
@@ -173,7 +182,8 @@ struct PrimaryRays {
   }
 };
 
-// The id written to Frame::geomId: the instance id for trees, else the geometry id.
+// The id written to Frame::geomId: the instance id for trees and objects (their geomID is the
+// part inside the instance), else the geometry id.
 uint32_t frameGeomId(const RTCHit16& hit, int k) {
   return hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? hit.instID[0][k] : hit.geomID[k];
 }
@@ -187,6 +197,8 @@ struct TileRenderer {
   AtomicFallbackCounts& fallback;
   unsigned firstTreeGeomId;
   const HeightfieldTracer::Fan* cameraFan;  // of the float camera position; null without tracer
+  ObjectIdRange objectIds;
+  bool hasFallback;  // the scene has an exact terrain fallback
 
   void renderTile(int tx, int ty) const {
     FlushDenormalsScope ftz;
@@ -205,29 +217,44 @@ struct TileRenderer {
     alignas(64) int valid[kPacketSize];
     rays.fill(rh, valid, px, py);
     rtcIntersect16(valid, scene.handle(), &context, &rh);
-    uint32_t fallbackLanes = 0;
-    fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes, cameraFan));
+    // Without a fallback (no terrain) a depth-only packet needs nothing of it: the write loop
+    // below treats a hit at a non-finite distance as the miss the fallback would make it.
+    if (hasFallback || shader) {
+      uint32_t fallbackLanes = 0;
+      fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes, cameraFan));
+    }
     // Every pixel is written, hit or miss, so a reused frame needs no clearing (renderInto).
-    for (int k = 0; k < kPacketSize; ++k) {
-      if (!valid[k]) continue;
-      const size_t index = size_t(py + k / kPacketSide) * rays.width + (px + k % kPacketSide);
-      const bool hit = rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
-      frame.depth[index] = hit ? rh.ray.tfar[k] : kInf;
-      frame.geomId[index] = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
+    // Row by row: four neighbouring pixels of each output per packet row.
+    float* depth = frame.depth.data();
+    uint32_t* geomId = frame.geomId.data();
+    uint32_t* object = frame.object.data();
+    for (int row = 0; row < kPacketSide; ++row) {
+      const size_t first = size_t(py + row) * size_t(rays.width) + size_t(px);
+      for (int col = 0; col < kPacketSide; ++col) {
+        const int k = row * kPacketSide + col;
+        if (!valid[k]) continue;
+        const bool hit =
+            rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID && std::isfinite(rh.ray.tfar[k]);
+        const uint32_t id = hit ? frameGeomId(rh.hit, k) : kNoGeometry;
+        depth[first + col] = hit ? rh.ray.tfar[k] : kInf;
+        geomId[first + col] = id;
+        object[first + col] = objectIds.channel(id);
+      }
     }
     if (shader) shadePacket(rh, valid, px, py);
   }
 
   // The shading inputs of the hit lanes (bits of `hitLanes`): world position, unit normal
-  // facing the viewer and, for trees, the part hit and the tree's tint. The normal is
-  // normalised in float: Embree's Ng and Frame::normal are float.
+  // facing the viewer and, for trees, the part hit and the tree's tint, for objects their
+  // albedo. The normal is normalised in float: Embree's Ng and Frame::normal are float.
   void gatherHits(const RTCRayHit16& rh, uint32_t hitLanes, HitPacket& hits,
                   glm::dvec3 positions[kPacketSize]) const {
-    // The tree records first, in a loop of their own, so their cache misses overlap.
+    // Instances are trees or objects. The tree records first, in a loop of their own, so
+    // their cache misses overlap.
     TreeLook looks[kPacketSize];
     for (int k = 0; k < kPacketSize; ++k) {
       const uint32_t instance = rh.hit.instID[0][k];
-      if ((hitLanes >> k & 1u) && instance != RTC_INVALID_GEOMETRY_ID)
+      if ((hitLanes >> k & 1u) && instance != RTC_INVALID_GEOMETRY_ID && scene.isTree(instance))
         looks[k] = shader->treeLook(instance - firstTreeGeomId);
     }
     hits.lanes = hitLanes;
@@ -238,19 +265,37 @@ struct TileRenderer {
       glm::vec3 n(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
       hits.kind[k] = SurfaceKind::Terrain;
       hits.tint[k] = 0.0f;
-      if (rh.hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID) {  // trees: the only instances
-        // Embree returns Ng in the instanced prototype's object space; the instance transform
-        // is a yaw and a uniform scale, so the normal turns by the yaw only.
-        const float c = looks[k].cosYaw, s = looks[k].sinYaw;
-        n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
-        hits.kind[k] = rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
-        hits.tint[k] = looks[k].tint;
+      const uint32_t instance = rh.hit.instID[0][k];
+      if (instance != RTC_INVALID_GEOMETRY_ID) {
+        // Embree returns Ng in the instanced scene's object space.
+        if (const int object = scene.objectIndex(instance); object >= 0) {
+          n = objectHit(rh, k, scene.objects()[size_t(object)], n, hits);
+        } else {
+          // A tree: its transform is a yaw and a uniform scale, so the normal turns by the
+          // yaw only.
+          const float c = looks[k].cosYaw, s = looks[k].sinYaw;
+          n = {c * n.x - s * n.y, s * n.x + c * n.y, n.z};
+          hits.kind[k] =
+              rh.hit.geomID[k] == kTrunkGeomId ? SurfaceKind::Trunk : SurfaceKind::Foliage;
+          hits.tint[k] = looks[k].tint;
+        }
       }
       n *= 1.0f / std::sqrt(glm::dot(n, n));
       if (glm::dot(n, d) > 0) n = -n;  // face the viewer
       hits.x[k] = positions[k].x, hits.y[k] = positions[k].y;
       hits.nx[k] = n.x, hits.ny[k] = n.y, hits.nz[k] = n.z;
     }
+  }
+
+  // Lane k hit `object`: its albedo (material x texture at the UV interpolated with Embree's
+  // barycentrics, geomID = the part, primID = the triangle) into `hits`; returns the world
+  // normal (the instance's rotation: the scale is uniform, so it does not turn normals).
+  static glm::vec3 objectHit(const RTCRayHit16& rh, int k, const SceneObject& object,
+                             const glm::vec3& objectNormal, HitPacket& hits) {
+    const glm::vec3 a = object.albedo(rh.hit.geomID[k], rh.hit.primID[k], rh.hit.u[k], rh.hit.v[k]);
+    hits.kind[k] = SurfaceKind::Mesh;
+    hits.albedoR[k] = a.x, hits.albedoG[k] = a.y, hits.albedoB[k] = a.z;
+    return object.normalRotation * objectNormal;
   }
 
   // Sets hits.sunVisible by shadow rays from the hit lanes that face the sun (the others are
@@ -338,7 +383,8 @@ void renderInto(const Scene& scene, const Camera& camera, const RenderOptions& o
   if (const HeightfieldTracer* tracer = scene.exactTerrainFallback())
     fan = tracer->fanFrom(glm::dvec3(rays.origin));
   const TileRenderer tiles{scene,    rays,     options, shader, frame,
-                           fallback, scene.firstTreeGeomId(), fan ? &*fan : nullptr};
+                           fallback, scene.firstTreeGeomId(), fan ? &*fan : nullptr,
+                           scene.objectIds(), scene.exactTerrainFallback() != nullptr};
   const int tilesX = (rays.width + kTileSide - 1) / kTileSide;
   const int tilesY = (rays.height + kTileSide - 1) / kTileSide;
   // Every pixel depends only on its own ray (packets never straddle tiles), so the frame is
