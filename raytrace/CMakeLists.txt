@@ -9,13 +9,13 @@ warpcheck_library(raytrace HEADER_DIR raytrace
     io/atomic_file.h io/exr_io.h io/file_extension.h io/huge_page_allocator.h io/image_io.h
     io/input_error.h io/input_file.h io/library_stderr.h io/staged_directory.h io/strict_json.h
     scene/embree_handles.h scene/exact_fallback.h scene/forest.h scene/heightfield.h
-    scene/heightfield_tracer.h scene/scene.h scene/scene_desc.h
+    scene/heightfield_tracer.h scene/object_motion.h scene/scene.h scene/scene_desc.h
     render/camera.h render/frame.h render/renderer.h render/shading.h
   SOURCES
     io/atomic_file.cpp io/exr_io.cpp io/file_extension.cpp io/image_io.cpp io/input_error.cpp
     io/input_file.cpp io/library_stderr.cpp io/staged_directory.cpp io/strict_json.cpp
     scene/embree_handles.cpp scene/forest.cpp scene/heightfield.cpp scene/heightfield_tracer.cpp
-    scene/scene.cpp scene/scene_desc.cpp
+    scene/object_motion.cpp scene/scene.cpp scene/scene_desc.cpp
     render/camera.cpp render/frame.cpp render/renderer.cpp render/shading.cpp
   PUBLIC embree glm::glm nlohmann_json::nlohmann_json fmt::fmt TBB::tbb warpcheck_flags
   PRIVATE OpenEXR::OpenEXR Imath::Imath OpenImageIO::OpenImageIO)
