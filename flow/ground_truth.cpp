@@ -14,6 +14,7 @@
 
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/motion.h>
+#include <warpcheck/flow/object_flow.h>
 #include <warpcheck/raytrace/render/renderer.h>
 #include <warpcheck/raytrace/scene/scene.h>
 
@@ -567,10 +568,16 @@ struct OcclusionBuffers {
 
 ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
                                    std::span<const float> baseDepth, FlowField& inout,
-                                   const OcclusionOptions& options) {
+                                   const OcclusionOptions& options,
+                                   std::span<const uint32_t> baseObject,
+                                   const PairObjectMotion* motion) {
   const Intrinsics& intr = base.intrinsics;
   checkDepthSize(intr, baseDepth);
   const size_t n = size_t(intr.pixelCount());
+  if (motion != nullptr && baseObject.size() != n)
+    throw InputError("", "baseObject",
+                     fmt::format("{} object values for a {}x{} image", baseObject.size(),
+                                 intr.width, intr.height));
   if (inout.width != intr.width || inout.height != intr.height || inout.mask.size() != n) {
     throw InputError(
         "", "flow mask",
@@ -630,7 +637,9 @@ ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const
       const double u = double(size_t(k) % size_t(intr.width)) + 0.5;
       const double v = double(size_t(k) / size_t(intr.width)) + 0.5;
       const glm::dvec3 pBase = base.unproject({u, v}, double(baseDepth[size_t(k)]));
-      const glm::dvec3 pWorld = glm::dvec3(worldFromBase * glm::dvec4(pBase, 1.0));
+      glm::dvec3 pWorld = glm::dvec3(worldFromBase * glm::dvec4(pBase, 1.0));
+      if (motion != nullptr && motion->moves(baseObject[size_t(k)]))
+        pWorld = glm::dvec3(motion->of(baseObject[size_t(k)]) * glm::dvec4(pWorld, 1.0));
       directions[out] = glm::vec3(pWorld - origin);
     }
   });

@@ -17,6 +17,7 @@
 namespace warpcheck {
 
 class Scene;
+struct PairObjectMotion;
 
 /// Fills `out` (resized to the image, mask included) with the exact reprojection flow.
 ///
@@ -67,9 +68,14 @@ struct OcclusionOptions {
 /// they are (an OutOfFrame pixel stays OutOfFrame whatever its visibility); flow is unchanged.
 /// Returns how many segments the exact terrain fallback re-traced (traceSegments) and, as
 /// `hits`, how many of them it found occluded (not its self-hits at t >= 1 - relTol).
+/// With moving objects (flow/object_flow.h), `baseObject` (the base frame's object channel) and
+/// `motion` move each pixel's point to X' = W_O P first; the scene must then be posed at the
+/// target's time (the caller's part: Scene at t_k).
 ExactFallbackCounts markOcclusions(const Scene& scene, const Camera& base, const Camera& target,
                                    std::span<const float> baseDepth, FlowField& inout,
-                                   const OcclusionOptions& options = {});
+                                   const OcclusionOptions& options = {},
+                                   std::span<const uint32_t> baseObject = {},
+                                   const PairObjectMotion* motion = nullptr);
 
 /// groundTruthFlow with targetFromBase = inverse(target pose) · base pose, then
 /// markOcclusions (whose fallback counts it returns). Base and target intrinsics must be

@@ -14,3 +14,4 @@ target_link_libraries(test_occlusion_packets PRIVATE warpcheck::flow GTest::gtes
 target_compile_definitions(test_occlusion_packets PRIVATE
   WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_occlusion_packets DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+warpcheck_test(test_object_flow warpcheck::flow test_object_flow.cpp)
