@@ -141,7 +141,8 @@ TEST(ObjectFlow, AnObjectMovingBehindTheCameraIsBehind) {
   groundTruthFlowWithObjects(s.intr, s.depth, s.object, glm::dmat4(1.0), glm::dmat4(1.0), motion,
                              flow);
   for (size_t k = 0; k < s.object.size(); ++k) {
-    if (s.object[k] == 1) EXPECT_EQ(flow.mask[k], uint8_t(PixelClass::Behind));
+    if (s.object[k] != 1) continue;
+    EXPECT_EQ(flow.mask[k], uint8_t(PixelClass::Behind));
   }
 }
 
