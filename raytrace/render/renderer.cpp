@@ -179,6 +179,15 @@ uint32_t frameGeomId(const RTCHit16& hit, int k) {
   return hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? hit.instID[0][k] : hit.geomID[k];
 }
 
+/// The moving objects' scene (Scene::dynamicHandle) after the static one, on the same packet:
+/// Embree only records a hit nearer than the ray's tfar, which the static trace (and its exact
+/// terrain fallback) has shrunk to its hit, so the nearest of both wins. Object ids are unique
+/// across the two scenes.
+void intersectMovingObjects(const Scene& scene, const int* valid, RTCIntersectContext& context,
+                            RTCRayHit16& rh) {
+  if (RTCScene moving = scene.dynamicHandle()) rtcIntersect16(valid, moving, &context, &rh);
+}
+
 struct TileRenderer {
   const Scene& scene;
   const PrimaryRays& rays;
@@ -208,6 +217,7 @@ struct TileRenderer {
     rtcIntersect16(valid, scene.handle(), &context, &rh);
     uint32_t fallbackLanes = 0;
     fallback.add(retraceTerrainMisses(scene, valid, rh, kInf, fallbackLanes, cameraFan));
+    intersectMovingObjects(scene, valid, context, rh);
     // Every pixel is written, hit or miss, so a reused frame needs no clearing (renderInto).
     for (int k = 0; k < kPacketSize; ++k) {
       if (!valid[k]) continue;
@@ -305,6 +315,7 @@ struct TileRenderer {
       rtcInitIntersectContext(&shadowContext);
       shadowContext.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
       rtcIntersect16(shadowValid, scene.handle(), &shadowContext, &shadow);
+      intersectMovingObjects(scene, shadowValid, shadowContext, shadow);
     }
     for (int k = 0; k < kPacketSize; ++k)
       hits.sunVisible[k] = shadowValid[k] && shadow.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID;
@@ -403,6 +414,7 @@ ExactFallbackCounts traceSegments(const Scene& scene, const glm::dvec3& origin,
           rtcIntersect16(valid, scene.handle(), &context, &rh);
           uint32_t fallbackLanes = 0;
           fallback.add(retraceTerrainMisses(scene, valid, rh, 1.0f, fallbackLanes));
+          intersectMovingObjects(scene, valid, context, rh);
           for (int k = 0; k < kPacketSize; ++k) {
             const size_t i = p * kPacketSize + k;
             if (i < directions.size())
@@ -436,6 +448,7 @@ ExactFallbackCounts occludedPacket(const Scene& scene, const glm::vec3& o, const
   rtcIntersect16(valid, scene.handle(), &context, &rh);
   const ExactFallbackCounts counts =
       retraceTerrainMisses(scene, valid, rh, tFar, fallbackLanes, fan);
+  intersectMovingObjects(scene, valid, context, rh);
   occludedLanes = 0;
   for (int k = 0; k < kPacketSize; ++k)
     if (valid[k] && rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID) occludedLanes |= 1u << k;

@@ -15,27 +15,6 @@ namespace warpcheck {
 
 class JsonObject;
 
-/// "motion"."keyframes"[k]: an absolute pose (the keys of "transform") at `time_s`.
-struct ObjectKeyframe {
-  double timeS = 0;
-  ObjectTransform pose;
-};
-
-/// "motion" of an object; absent = Static.
-///  - Velocity: "linear_m_s" moves the origin, "angular_deg_s" rotates about the object's
-///    origin, both in world axes; "transform" is the pose at t = 0:
-///    translation(t) = translation + v·t, R(t) = exp(t·[ω]×) · R(q).
-///  - Keyframes: "keyframes" (strictly increasing time_s) replace "transform": translation and
-///    scale interpolated linearly, rotation by slerp (shortest arc); before the first and after
-///    the last key the pose holds.
-struct ObjectMotion {
-  enum class Kind { Static, Velocity, Keyframes } kind = Kind::Static;
-  std::array<double, 3> linearMS{0, 0, 0};     ///< "linear_m_s"
-  std::array<double, 3> angularDegS{0, 0, 0};  ///< "angular_deg_s"
-  std::vector<ObjectKeyframe> keyframes;       ///< "keyframes"
-  bool moves() const { return kind != Kind::Static; }
-};
-
 /// A rigid pose with uniform scale: world point = translation + rotation · (scale · p).
 struct ObjectPose {
   glm::dvec3 translation{0.0};

@@ -12,6 +12,7 @@
 #include <warpcheck/raytrace/scene/forest.h>
 #include <warpcheck/raytrace/scene/heightfield.h>
 #include <warpcheck/raytrace/scene/heightfield_tracer.h>
+#include <warpcheck/raytrace/scene/object_motion.h>
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/render/shading.h>
 
@@ -66,6 +67,12 @@ struct Scene::Impl {
   std::vector<EmbreeScene> prototypes;
   std::vector<EmbreeScene> objectScenes;  // object k's own scene, instanced once
   EmbreeScene top;
+  // The moving objects' instances, in a top-level scene of their own: posing them for a new
+  // time commits this small scene only, never the static world's (terrain, trees, static
+  // objects). Traced after `top` by every ray (renderer.cpp).
+  EmbreeScene dynamicTop;
+  std::vector<size_t> movingObjects;  // indices into `objects`
+  double timeS = 0;
   unsigned terrainGeomId = RTC_INVALID_GEOMETRY_ID, firstTreeGeomId = 0, firstObjectGeomId = 0;
   size_t terrainTriangles = 0, terrainBytes = 0, embreeBytes = 0, embreePeakBytes = 0;
   size_t objectTriangles = 0;
@@ -75,6 +82,7 @@ struct Scene::Impl {
   void addTerrain();
   void addForest();
   void addObjects();
+  void poseObjectAt(size_t k, double t);
   EmbreeScene newScene() const;
 };
 
@@ -199,10 +207,52 @@ void Scene::Impl::addObjects() {
       desc.hasTerrain ? unsigned(terrainGeomId + 1 + trees.size()) : 0u;
   for (size_t k = 0; k < objects.size(); ++k) {
     objectScenes.push_back(buildObjectScene(device, objects[k], options.robust));
-    attachObjectInstance(device, top.get(), objectScenes.back().get(), objects[k],
-                         unsigned(firstObjectGeomId + k));
+    const bool moves = objects[k].desc->motion.moves();
+    if (moves) {
+      if (dynamicTop.get() == nullptr) dynamicTop = newScene();
+      movingObjects.push_back(k);
+      poseObjectAt(k, 0.0);
+    }
+    // The same ids in either scene, so a hit's id names its object wherever it came from.
+    attachObjectInstance(device, moves ? dynamicTop.get() : top.get(), objectScenes.back().get(),
+                         objects[k], unsigned(firstObjectGeomId + k));
     objectTriangles += objects[k].mesh.triangleCount();
   }
+}
+
+void Scene::Impl::poseObjectAt(size_t k, double t) {
+  const ObjectDesc& d = *objects[k].desc;
+  const ObjectPose pose = objectPoseAt(d.transform, d.motion, t);
+  setObjectPose(objects[k], pose.rotation, pose.translation, pose.scale);
+}
+
+void Scene::setTime(double timeS) {
+  Impl& s = *impl_;
+  if (s.movingObjects.empty() || timeS == s.timeS) {
+    s.timeS = timeS;
+    return;
+  }
+  for (const size_t k : s.movingObjects) {
+    s.poseObjectAt(k, timeS);
+    RTCGeometry instance = rtcGetGeometry(s.dynamicTop.get(), unsigned(s.firstObjectGeomId + k));
+    updateObjectInstance(s.device, instance, s.objects[k]);
+  }
+  rtcCommitScene(s.dynamicTop.get());
+  s.device.throwIfError("posing the moving objects");
+  s.timeS = timeS;
+}
+
+double Scene::time() const { return impl_->timeS; }
+RTCScene Scene::dynamicHandle() const { return impl_->dynamicTop.get(); }
+bool Scene::hasMovingObjects() const { return !impl_->movingObjects.empty(); }
+
+std::vector<glm::dmat4> Scene::objectWorldMotions(double tb, double tk) const {
+  std::vector<glm::dmat4> motions(impl_->objects.size() + 1, glm::dmat4(1.0));
+  for (const size_t k : impl_->movingObjects) {
+    const ObjectDesc& d = *impl_->objects[k].desc;
+    motions[k + 1] = objectMotionBetween(d.transform, d.motion, tb, tk);
+  }
+  return motions;
 }
 
 Scene Scene::load(const std::string& path, const SceneBuildOptions& options) {
@@ -255,6 +305,7 @@ void Scene::Impl::build(std::vector<Mesh> meshes) {
   if (!trees.empty()) addForest();
   if (!objects.empty()) addObjects();
   rtcCommitScene(top.get());
+  if (dynamicTop.get() != nullptr) rtcCommitScene(dynamicTop.get());
   device.throwIfError("committing the scene");
   if (options.exactTerrainFallback && desc.hasTerrain) tracer.emplace(heightfield);
   buildSeconds = secondsSince(buildStart);

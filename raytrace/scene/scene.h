@@ -11,6 +11,7 @@
 #include <embree3/rtcore.h>
 
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <memory>
 #include <span>
 #include <string>
@@ -94,6 +95,20 @@ class Scene {
   /// The placed objects, in scene-file order; object k is the instance with geometry id
   /// firstObjectGeomId() + k.
   std::span<const SceneObject> objects() const;
+
+  /// Moving objects (ObjectDesc::motion; object_motion.h) posed at `timeS` on the camera
+  /// path's clock (frame k at k / fps). Only the moving objects' own top-level scene is
+  /// committed again; the static world is never rebuilt. Not thread-safe: call it between
+  /// traces, never during one. A scene starts at time 0.
+  void setTime(double timeS);
+  double time() const;
+  /// True when some object moves; its instances live in dynamicHandle(), traced after handle().
+  bool hasMovingObjects() const;
+  /// The moving objects' committed top-level scene, or null when nothing moves.
+  RTCScene dynamicHandle() const;
+  /// World motion W_o = M_o(tk) · M_o(tb)⁻¹ per object channel value o (index 0: terrain and
+  /// forest; o = k + 1: object k), the identity for everything static.
+  std::vector<glm::dmat4> objectWorldMotions(double tb, double tk) const;
   unsigned firstObjectGeomId() const;
   /// The object index of `geomId` (as in Frame::geomId), or -1 if it is not an object.
   int objectIndex(uint32_t geomId) const;

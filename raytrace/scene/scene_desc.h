@@ -87,6 +87,27 @@ struct ObjectTransform {
   double scale = 1;                                ///< "scale": > 0
 };
 
+/// "motion"."keyframes"[k]: an absolute pose (the keys of "transform") at `time_s`.
+struct ObjectKeyframe {
+  double timeS = 0;
+  ObjectTransform pose;
+};
+
+/// "motion" of an object; absent = Static.
+///  - Velocity: "linear_m_s" moves the origin, "angular_deg_s" rotates about the object's
+///    origin, both in world axes; "transform" is the pose at t = 0:
+///    translation(t) = translation + v·t, R(t) = exp(t·[ω]×) · R(q).
+///  - Keyframes: "keyframes" (strictly increasing time_s) replace "transform": translation and
+///    scale interpolated linearly, rotation by slerp (shortest arc); before the first and after
+///    the last key the pose holds.
+struct ObjectMotion {
+  enum class Kind { Static, Velocity, Keyframes } kind = Kind::Static;
+  std::array<double, 3> linearMS{0, 0, 0};     ///< "linear_m_s"
+  std::array<double, 3> angularDegS{0, 0, 0};  ///< "angular_deg_s"
+  std::vector<ObjectKeyframe> keyframes;       ///< "keyframes"
+  bool moves() const { return kind != Kind::Static; }
+};
+
 /// "objects"[k]: a mesh read from `file` by assimp (mesh_loader.h), placed by `transform`.
 struct ObjectDesc {
   std::string name;          ///< "name": unique within the scene
@@ -94,6 +115,7 @@ struct ObjectDesc {
   std::string resolvedPath;  ///< relative paths resolved against the scene file's directory
   UpAxis upAxis = UpAxis::Y;  ///< "up_axis"
   ObjectTransform transform;  ///< "transform"
+  ObjectMotion motion;        ///< "motion" (optional: static; object_motion.h)
   std::string jsonPath;       ///< "/objects/k", for messages about this object
 };
 

@@ -144,17 +144,31 @@ EmbreeScene buildObjectScene(const EmbreeDevice& device, const SceneObject& obje
   return scene;
 }
 
-void attachObjectInstance(const EmbreeDevice& device, RTCScene top, RTCScene objectScene,
-                          const SceneObject& object, unsigned geomId) {
-  EmbreeGeometry instance(device, RTC_GEOMETRY_TYPE_INSTANCE);
-  rtcSetGeometryInstancedScene(instance.get(), objectScene);
+void setObjectPose(SceneObject& object, const glm::dquat& rotation, const glm::dvec3& translation,
+                   double scale) {
+  object.rotation = glm::mat3_cast(rotation);
+  object.normalRotation = glm::mat3(object.rotation);
+  object.translation = translation;
+  object.scale = scale;
+}
+
+void updateObjectInstance(const EmbreeDevice& device, RTCGeometry instance,
+                          const SceneObject& object) {
   // Column-major 3x4: the first three columns are scale · R, the last the translation.
   float xfm[12];
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r) xfm[3 * c + r] = float(object.scale * object.rotation[c][r]);
   for (int r = 0; r < 3; ++r) xfm[9 + r] = float(object.translation[r]);
-  rtcSetGeometryTransform(instance.get(), 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
-  rtcCommitGeometry(instance.get());
+  rtcSetGeometryTransform(instance, 0, RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR, xfm);
+  rtcCommitGeometry(instance);
+  device.throwIfError(fmt::format("posing object {}", object.desc->name));
+}
+
+void attachObjectInstance(const EmbreeDevice& device, RTCScene top, RTCScene objectScene,
+                          const SceneObject& object, unsigned geomId) {
+  EmbreeGeometry instance(device, RTC_GEOMETRY_TYPE_INSTANCE);
+  rtcSetGeometryInstancedScene(instance.get(), objectScene);
+  updateObjectInstance(device, instance.get(), object);
   rtcAttachGeometryByID(top, instance.get(), geomId);
   device.throwIfError(fmt::format("placing object {}", object.desc->name));
 }

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,15 @@ SceneObject placeObject(const ObjectDesc& object, Mesh mesh, const std::string& 
 /// geometry id = part index (so a hit's geomID names its part), committed. `robust` sets
 /// RTC_SCENE_FLAG_ROBUST (watertight ray/triangle tests within each part).
 EmbreeScene buildObjectScene(const EmbreeDevice& device, const SceneObject& object, bool robust);
+
+/// Moves a placed object to `pose` (its rotation, translation, scale and normal rotation).
+void setObjectPose(SceneObject& object, const glm::dquat& rotation, const glm::dvec3& translation,
+                   double scale);
+
+/// Writes the object's pose into its instance geometry and commits it (the top scene holding
+/// it must be committed again before tracing).
+void updateObjectInstance(const EmbreeDevice& device, RTCGeometry instance,
+                          const SceneObject& object);
 
 /// Attaches an instance of `objectScene` to `top` with geometry id `geomId` and the object's
 /// world transform (float 3x4, columns scale · R and translation).
