@@ -82,6 +82,78 @@ std::vector<uint32_t> objectFromMask(const FlowField& gt) {
 
 }  // namespace
 
+namespace {
+
+/// The moving-objects channels (scene flow, backward flow and its mask) when set; returns the
+/// backward mask widened to UINT, which `channels` points into.
+std::vector<uint32_t> addMotionChannels(const FlowExrContent& content, const std::string& path,
+                                        std::vector<ExrChannelOut>& channels) {
+  const size_t n = content.gt.pixelCount();
+  const std::vector<float>* sceneFlow[3] = {&content.sceneFlowX, &content.sceneFlowY,
+                                            &content.sceneFlowZ};
+  if (!content.sceneFlowX.empty()) {
+    for (int k = 0; k < 3; ++k) {
+      if (sceneFlow[k]->size() != n)
+        throw std::invalid_argument(fmt::format("{}: scene flow has {} values for {} pixels", path,
+                                                sceneFlow[k]->size(), n));
+      channels.push_back({kSceneFlowChannels[k], ExrSampleType::Float, sceneFlow[k]->data()});
+    }
+  }
+  const FlowField& b = content.backward;
+  if (b.u.empty()) return {};
+  if (b.u.size() != n || b.v.size() != n || b.mask.size() != n)
+    throw std::invalid_argument(fmt::format("{}: backward flow is {}x{}, ground truth {}x{}",
+                                            path, b.width, b.height, content.gt.width,
+                                            content.gt.height));
+  channels.push_back({kBackwardU, ExrSampleType::Float, b.u.data()});
+  channels.push_back({kBackwardV, ExrSampleType::Float, b.v.data()});
+  std::vector<uint32_t> mask32(b.mask.begin(), b.mask.end());
+  channels.push_back({kBackwardMask, ExrSampleType::Uint, nullptr, mask32.data()});
+  return mask32;
+}
+
+/// Reads the moving-objects channels present in `exr` into `content` (gt already sized).
+void readMotionChannels(ExrReader& exr, const std::string& path, FlowExrContent& content) {
+  const FlowField& gt = content.gt;
+  const size_t n = gt.pixelCount();
+  std::vector<ExrChannelIn> channels;
+  if (exr.hasChannel(kSceneFlowChannels[0])) {
+    std::vector<float>* sceneFlow[3] = {&content.sceneFlowX, &content.sceneFlowY,
+                                        &content.sceneFlowZ};
+    for (int k = 0; k < 3; ++k) {
+      requireFlowChannel(exr, kSceneFlowChannels[k]);
+      sceneFlow[k]->assign(n, 0.0f);
+      channels.push_back({kSceneFlowChannels[k], sceneFlow[k]->data()});
+    }
+  }
+  std::vector<uint32_t> mask32;
+  const bool backward = exr.hasChannel(kBackwardU);
+  if (backward) {
+    requireFlowChannel(exr, kBackwardU);
+    requireFlowChannel(exr, kBackwardV);
+    const std::optional<ExrChannelInfo> mask = exr.findChannel(kBackwardMask);
+    if (!mask || mask->type != ExrSampleType::Uint || mask->subsampled)
+      throw InputError(path, std::string("channels/") + kBackwardMask,
+                       "must be a full-resolution UINT channel beside backward.u/.v");
+    content.backward.allocate(gt.width, gt.height, WithMask::kYes);
+    mask32.assign(n, 0);
+    channels.push_back({kBackwardU, content.backward.u.data()});
+    channels.push_back({kBackwardV, content.backward.v.data()});
+    channels.push_back({kBackwardMask, nullptr, mask32.data()});
+  }
+  if (channels.empty()) return;
+  exr.read(channels);
+  for (size_t k = 0; k < mask32.size(); ++k) {
+    if (mask32[k] > uint32_t(PixelClass::Sky))
+      throw InputError(path, kBackwardMask,
+                       fmt::format("pixel ({}, {}) has class {}; classes are 0..4 (docs/design.md §5)",
+                                   k % gt.width, k / gt.width, mask32[k]));
+    content.backward.mask[k] = uint8_t(mask32[k]);
+  }
+}
+
+}  // namespace
+
 void writeFlowExr(const std::string& path, const FlowExrContent& content, FlowExrMotion motion) {
   const FlowField& gt = content.gt;
   checkWritable(gt, path);
@@ -113,6 +185,7 @@ void writeFlowExr(const std::string& path, const FlowExrContent& content, FlowEx
   const uint32_t* object = content.object.empty() ? derived.data() : content.object.data();
   if (!content.object.empty() || motion == FlowExrMotion::Write)
     channels.push_back({kFlowObjectChannel, ExrSampleType::Uint, nullptr, object});
+  const std::vector<uint32_t> backwardMask32 = addMotionChannels(content, path, channels);
   std::set<std::string> seen;
   for (const auto& [model, field] : content.models) {
     checkModelName(model, path);
@@ -218,6 +291,7 @@ FlowExrContent readFlowExr(const std::string& path, const FlowExrRequest& reques
     }
   }
   if (!object && gtChannels) content.object = objectFromMask(gt);
+  if (gtChannels) readMotionChannels(exr, path, content);
   return content;
 }
 

@@ -33,6 +33,10 @@ inline constexpr const char* kFlowChannelV = "flow.v";
 inline constexpr const char* kMaskChannel = "mask";
 /// `object` (UINT): the base pixel's object, as the frame EXR's (raytrace/io/exr_io.h).
 inline constexpr const char* kFlowObjectChannel = "object";
+inline constexpr const char* kSceneFlowChannels[3] = {"scene_flow.x", "scene_flow.y", "scene_flow.z"};
+inline constexpr const char* kBackwardU = "backward.u";
+inline constexpr const char* kBackwardV = "backward.v";
+inline constexpr const char* kBackwardMask = "backward.mask";
 
 /// Header attribute names of the flow EXR (same style as the frame EXR, raytrace/io/exr_io.h).
 /// p and p0 are the six motion parameters in docs/design.md §3 order (Tx, Ty, Tz, Ωx, Ωy, Ωz);
@@ -55,6 +59,14 @@ struct FlowExrContent {
   /// mask (Sky → 0xFFFFFFFF, else 0) when empty; readFlowExr fills it the same way when the
   /// file has no such channel.
   std::vector<uint32_t> object;
+  /// `scene_flow.x/.y/.z` (FLOAT, metres, base-camera axes): X' − X of each base pixel's
+  /// surface point (0 on the static world, NaN for sky). Written when set (datasets always set
+  /// it); read when present.
+  std::vector<float> sceneFlowX, sceneFlowY, sceneFlowZ;
+  /// `backward.u/.v` (FLOAT, px) and `backward.mask` (UINT, PixelClass): the pair's backward
+  /// flow, defined at target pixels, target → base, with the same class rules swapped. Written
+  /// when set (gt's size); read when present.
+  FlowField backward;
   /// Extra models, e.g. {"di", ...}, {"lf-incremental", ...}: channels `flow.<name>.u/.v`.
   /// Names are [A-Za-z0-9_-]+; each field has gt's size (its mask is not stored).
   std::vector<std::pair<std::string, FlowField>> models;

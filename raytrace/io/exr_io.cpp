@@ -116,6 +116,8 @@ void checkFrameBuffers(const Frame& f, const FrameMetadata& meta) {
   if (!f.normal.empty() && f.normal.size() != 3 * n) bad("normal buffer size is not 3 x pixels");
   if (!f.geomId.empty() && f.geomId.size() != n) bad("geomId buffer size does not match");
   if (!f.object.empty() && f.object.size() != n) bad("object buffer size does not match");
+  if (f.mvU.size() != f.mvV.size() || (!f.mvU.empty() && f.mvU.size() != n))
+    bad("motion vector buffer sizes do not match");
   if (meta.camera.intrinsics.width != f.width || meta.camera.intrinsics.height != f.height) {
     bad("frame size differs from the camera intrinsics");
   }
@@ -225,6 +227,10 @@ void writeFrameExr(const std::string& path, const Frame& frame, const FrameMetad
       frame.object.empty() ? objectFromDepth(frame.depth) : std::vector<uint32_t>{};
   channels.push_back({kObjectChannel, ExrSampleType::Uint, nullptr,
                       frame.object.empty() ? derived.data() : frame.object.data()});
+  if (!frame.mvU.empty()) {
+    channels.push_back({kMotionVectorU, ExrSampleType::Float, frame.mvU.data()});
+    channels.push_back({kMotionVectorV, ExrSampleType::Float, frame.mvV.data()});
+  }
   writeExrChannels(path, frame.width, frame.height, attrs, channels);
 }
 
@@ -496,6 +502,12 @@ Frame readFrameExr(const std::string& path, FrameMetadata* meta) {
   if (hasObject) {
     frame.object.resize(n);
     channels.push_back({kObjectChannel, nullptr, frame.object.data()});
+  }
+  if (exr.hasChannel(kMotionVectorU) || exr.hasChannel(kMotionVectorV)) {
+    frame.mvU.resize(n);
+    frame.mvV.resize(n);
+    channels.push_back({kMotionVectorU, frame.mvU.data()});
+    channels.push_back({kMotionVectorV, frame.mvV.data()});
   }
   exr.read(channels);
   if (!hasObject) frame.object = objectFromDepth(frame.depth);

@@ -43,6 +43,9 @@ void writeFrameExr(const std::string& path, const Frame& frame, const FrameMetad
 
 /// Name of the frame and flow EXRs' object channel.
 inline constexpr const char* kObjectChannel = "object";
+/// Frame EXR `mv.u`, `mv.v` (FLOAT): Frame::mvU/mvV, the backward flow to the previous frame.
+inline constexpr const char* kMotionVectorU = "mv.u";
+inline constexpr const char* kMotionVectorV = "mv.v";
 
 /// The object channel of a scene without objects: 0 where the depth is finite, 0xFFFFFFFF
 /// (sky) where it is +inf. Files written before the channel existed read as this.

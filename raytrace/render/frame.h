@@ -21,6 +21,11 @@ struct Frame {
   /// The hit's object (Scene::objectChannel): object index + 1 in scene-file order, 0 for the
   /// terrain and trees, 0xFFFFFFFF for sky. Filled by every render, depth-only ones too.
   std::vector<uint32_t> object;
+  /// Engine-style motion vectors (`mv.u`, `mv.v`; docs/formats.md): per pixel the backward
+  /// flow to the previous frame, in pixels, u right, v down (where this pixel's surface was
+  /// in frame k − 1, minus the pixel centre); NaN in frame 0. Set by dataset export, empty
+  /// after a render; the frame EXR carries them when set.
+  std::vector<float> mvU, mvV;
   ExactFallbackCounts fallback;  ///< primary rays re-traced by the exact terrain traversal
 
   size_t pixelCount() const { return size_t(width) * size_t(height); }
