@@ -18,6 +18,8 @@
 #include <warpcheck/raytrace/io/exr_io.h>
 #include <warpcheck/flow/flow_io.h>
 #include <warpcheck/flow/ground_truth.h>
+#include <warpcheck/flow/pair_truth.h>
+#include <warpcheck/raytrace/scene/object_motion.h>
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/flow/linearized_flow.h>
 #include <warpcheck/raytrace/render/renderer.h>
@@ -95,42 +97,46 @@ class DatasetWriter {
 
   const std::vector<std::string>& models() const { return models_; }
 
-  /// Writes the pairs (base, target) for every target in `targets` (ascending, all after
-  /// base), appending their records to `records`.
-  void writeBase(int base, const Frame& baseFrame, const std::vector<int>& targets,
-                 nlohmann::ordered_json& records, const std::function<void()>& onPair) {
+  /// Starts base frame `base`: the per-base model state (commanded motion, p0, linearized
+  /// flow, incremental models) and the base frame itself, kept until its last pair is written.
+  void openBase(int base, const Frame& baseFrame) {
     const Intrinsics& in = path_.intrinsics;
-    const std::span<const float> depth = baseFrame.depth;
-    const CommandedMotion command = commandedMotion(path_, base);
-    const Motion p0 = linearizationPoint(command, double(options_.refresh));
-    std::optional<LinearizedFlow> lf;
-    std::optional<IncrementalDepthImageWarp> diIncremental;
-    std::optional<IncrementalLinearizedFlow> lfIncremental;
-    if (wants(models_, "lf") || wants(models_, "lf-incremental")) lf = linearize(in, depth, p0);
-    if (wants(models_, "di-incremental")) {
-      diIncremental.emplace(in, depth, command.pFirst, command.dp, command.ddp);
+    base_ = base;
+    baseFrame_ = baseFrame;
+    baseCamera_ = path_.cameraAt(base);
+    const std::span<const float> depth = baseFrame_.depth;
+    command_ = commandedMotion(path_, base);
+    p0_ = linearizationPoint(command_, double(options_.refresh));
+    lf_.reset();
+    diIncremental_.reset();
+    lfIncremental_.reset();
+    if (wants(models_, "lf") || wants(models_, "lf-incremental")) lf_ = linearize(in, depth, p0_);
+    if (wants(models_, "di-incremental"))
+      diIncremental_.emplace(in, depth, command_.pFirst, command_.dp, command_.ddp);
+    if (wants(models_, "lf-incremental"))
+      lfIncremental_.emplace(*lf_, command_.pFirst, command_.dp, command_.ddp);
+  }
+
+  /// Writes the pair (open base, target) from the target's render, appending its record to
+  /// `records`. Targets come in ascending order (the incremental models step once per pair).
+  void writeTarget(int target, const Frame& targetFrame, nlohmann::ordered_json& records) {
+    const std::span<const float> depth = baseFrame_.depth;
+    const Camera targetCamera = path_.cameraAt(target);
+    const Motion p = relativeMotion(path_, base_, target);
+    pairTruth(scene_, {&baseCamera_, path_.timeOf(base_), &baseFrame_},
+              {&targetCamera, path_.timeOf(target), &targetFrame}, content_);
+    const Intrinsics& in = path_.intrinsics;
+    for (auto& [name, field] : content_.models) {
+      if (name == "di") depthImageWarp(in, depth, p, field);
+      if (name == "di-incremental") diIncremental_->next(field);
+      if (name == "lf") evaluate(*lf_, p, field);
+      if (name == "lf-incremental") lfIncremental_->next(field);
     }
-    if (wants(models_, "lf-incremental")) {
-      lfIncremental.emplace(*lf, command.pFirst, command.dp, command.ddp);
-    }
-    const Camera baseCamera = path_.cameraAt(base);
-    for (const int target : targets) {
-      const Motion p = relativeMotion(path_, base, target);
-      groundTruthWithVisibility(scene_, baseCamera, path_.cameraAt(target), depth, content_.gt);
-      for (auto& [name, field] : content_.models) {
-        if (name == "di") depthImageWarp(in, depth, p, field);
-        if (name == "di-incremental") diIncremental->next(field);
-        if (name == "lf") evaluate(*lf, p, field);
-        if (name == "lf-incremental") lfIncremental->next(field);
-      }
-      content_.object.assign(baseFrame.object.begin(), baseFrame.object.end());
-      content_.base = base;
-      content_.target = target;
-      content_.p = p.p;
-      content_.p0 = p0.p;
-      records.push_back(writePair(base, target, p, p0, command.at(double(target - base))));
-      if (onPair) onPair();
-    }
+    content_.base = base_;
+    content_.target = target;
+    content_.p = p.p;
+    content_.p0 = p0_.p;
+    records.push_back(writePair(base_, target, p, p0_, command_.at(double(target - base_))));
   }
 
  private:
@@ -162,6 +168,15 @@ class DatasetWriter {
   std::string outDir_;
   std::vector<std::string> models_;
   FlowExrContent content_;  ///< reused for every pair: no reallocation per pair
+  // The open base: its index, render, camera, commanded motion and model state.
+  int base_ = -1;
+  Frame baseFrame_;
+  Camera baseCamera_;
+  CommandedMotion command_;
+  Motion p0_;
+  std::optional<LinearizedFlow> lf_;
+  std::optional<IncrementalDepthImageWarp> diIncremental_;
+  std::optional<IncrementalLinearizedFlow> lfIncremental_;
 };
 
 nlohmann::ordered_json intrinsicsJson(const Intrinsics& in) {
@@ -261,6 +276,40 @@ void prepareDatasetDirectory(const std::string& outDir) {
 
 // ---- export ---------------------------------------------------------------------------------
 
+namespace {
+
+/// dataset.json's frame record; with objects, each object's pose at the frame's time.
+nlohmann::ordered_json frameRecord(const Scene& scene, int k, const FrameMetadata& meta) {
+  nlohmann::ordered_json record;
+  record["index"] = k;
+  record["time_s"] = meta.timeS;
+  record["world_from_camera"] = matrixRows(meta.camera.worldFromCamera);
+  record["image"] = datasetFrameFile(k);
+  if (scene.objects().empty()) return record;
+  nlohmann::ordered_json poses = nlohmann::ordered_json::array();
+  for (const SceneObject& o : scene.objects()) {
+    const ObjectPose pose = objectPoseAt(o.desc->transform, o.desc->motion, meta.timeS);
+    poses.push_back({{"name", o.desc->name}, {"world_from_object", matrixRows(pose.worldFromObject())}});
+  }
+  record["objects"] = std::move(poses);
+  return record;
+}
+
+/// dataset.json's "objects": name, file, channel value and whether it moves, in scene order.
+nlohmann::ordered_json objectsJson(const Scene& scene) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (size_t k = 0; k < scene.objects().size(); ++k) {
+    const ObjectDesc& d = *scene.objects()[k].desc;
+    list.push_back({{"name", d.name},
+                    {"file", d.file},
+                    {"object", k + 1},
+                    {"moves", d.motion.moves()}});
+  }
+  return list;
+}
+
+}  // namespace
+
 void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOptions& options,
                    const std::string& finalOutDir, const std::string& sceneFile,
                    const std::string& pathFile) {
@@ -287,30 +336,38 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   nlohmann::ordered_json frameRecords = nlohmann::ordered_json::array();
   nlohmann::ordered_json pairRecords = nlohmann::ordered_json::array();
   std::vector<int> bases;
+  Frame previous;
   for (int k = 0; k < frameCount; ++k) {
-    const Frame frame = render(scene, path.cameraAt(k));
+    const Camera camera = path.cameraAt(k);
+    scene.setTime(path.timeOf(k));  // one clock for camera and objects: t = k / fps
+    Frame frame = render(scene, camera);
+    if (k == 0) {
+      noMotionVectors(frame);
+    } else {
+      const Camera previousCamera = path.cameraAt(k - 1);
+      motionVectors(scene, {&camera, path.timeOf(k), &frame},
+                    {&previousCamera, path.timeOf(k - 1), &previous}, frame);
+    }
     FrameMetadata meta;
-    meta.camera = path.cameraAt(k);
+    meta.camera = camera;
     meta.sceneName = scene.name();
     meta.sceneSeed = scene.seed();
     meta.frameIndex = k;
     meta.timeS = path.timeOf(k);
     writeFrameExr(outDir + "/" + datasetFrameFile(k), frame, meta);
-    nlohmann::ordered_json record;
-    record["index"] = k;
-    record["time_s"] = meta.timeS;
-    record["world_from_camera"] = matrixRows(meta.camera.worldFromCamera);
-    record["image"] = datasetFrameFile(k);
-    frameRecords.push_back(std::move(record));
+    frameRecords.push_back(frameRecord(scene, k, meta));
     advance();
 
-    if (k % options.refresh != 0) continue;
-    bases.push_back(k);
-    std::vector<int> targets;
-    for (const DatasetPairSpec& pair : pairs) {
-      if (pair.base == k) targets.push_back(pair.target);
+    // Pairs are written when their target is rendered: the backward flow needs its depth.
+    if (!bases.empty() && k <= bases.back() + options.refresh) {
+      writer.writeTarget(k, frame, pairRecords);
+      advance();
     }
-    writer.writeBase(k, frame, targets, pairRecords, advance);
+    if (k % options.refresh == 0) {
+      bases.push_back(k);
+      writer.openBase(k, frame);
+    }
+    previous = std::move(frame);
   }
 
   nlohmann::ordered_json index;
@@ -319,6 +376,7 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   index["warpcheck_version"] = WARPCHECK_VERSION;
   index["conventions"] = conventionsText();
   index["scene"] = {{"name", scene.name()}, {"file", sceneFile}, {"seed", scene.seed()}};
+  if (!scene.objects().empty()) index["objects"] = objectsJson(scene);
   index["path"] = {
       {"name", path.name}, {"file", pathFile}, {"fps", path.fps}, {"frames", frameCount}};
   index["intrinsics"] = intrinsicsJson(in);

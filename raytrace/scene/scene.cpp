@@ -226,7 +226,7 @@ void Scene::Impl::poseObjectAt(size_t k, double t) {
   setObjectPose(objects[k], pose.rotation, pose.translation, pose.scale);
 }
 
-void Scene::setTime(double timeS) {
+void Scene::setTime(double timeS) const {
   Impl& s = *impl_;
   if (s.movingObjects.empty() || timeS == s.timeS) {
     s.timeS = timeS;

@@ -99,8 +99,9 @@ class Scene {
   /// Moving objects (ObjectDesc::motion; object_motion.h) posed at `timeS` on the camera
   /// path's clock (frame k at k / fps). Only the moving objects' own top-level scene is
   /// committed again; the static world is never rebuilt. Not thread-safe: call it between
-  /// traces, never during one. A scene starts at time 0.
-  void setTime(double timeS);
+  /// traces, never during one. A scene starts at time 0. const: the only state a const Scene
+  /// lets change is the time its moving objects are posed at (its geometry never changes).
+  void setTime(double timeS) const;
   double time() const;
   /// True when some object moves; its instances live in dynamicHandle(), traced after handle().
   bool hasMovingObjects() const;
