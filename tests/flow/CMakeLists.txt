@@ -16,3 +16,4 @@ target_compile_definitions(test_occlusion_packets PRIVATE
   WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_occlusion_packets DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 warpcheck_test(test_object_flow warpcheck::flow test_object_flow.cpp)
+warpcheck_test(test_pair_truth warpcheck::flow test_pair_truth.cpp)
