@@ -68,8 +68,10 @@ TEST(ObjectFlow, TranslatingObjectUnderAStaticCameraMovesByFOverZTimesItsMotion)
       EXPECT_NEAR(flow.u[k], 40.0 * 0.5 / 10.0, kFlowTol) << k;
       EXPECT_NEAR(flow.v[k], 40.0 * 0.25 / 10.0, kFlowTol) << k;
     } else {
-      EXPECT_EQ(flow.u[k], 0.0f) << k;  // the static world does not move under a static camera
-      EXPECT_EQ(flow.v[k], 0.0f) << k;
+      // The static world does not move under a static camera (but for the kernel's rounding of
+      // u = fx·(x/fx) + cx, ~1e-15 px).
+      EXPECT_NEAR(flow.u[k], 0.0, 1e-12) << k;
+      EXPECT_NEAR(flow.v[k], 0.0, 1e-12) << k;
     }
   }
 }

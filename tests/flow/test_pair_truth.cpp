@@ -111,7 +111,8 @@ TEST(PairTruth, TranslatingCubeFlowCoverAndUncover) {
       continue;
     }
     ++ground;
-    EXPECT_EQ(truth.gt.u[k], 0.0f);  // static world, static camera: no flow
+    // Static world, static camera: no flow but the kernel's rounding of the pose (~1e-14 px).
+    EXPECT_NEAR(truth.gt.u[k], 0.0, 1e-12);
     EXPECT_EQ(truth.sceneFlowX[k], 0.0f);
     // Ground the cube covers at t = 1 (its footprint moved to x in [496, 516]) is occluded.
     const bool underCubeAtTarget = x.x > 496.2 && x.x < 515.8 && x.y > 490.2 && x.y < 509.8;

@@ -142,7 +142,7 @@ TEST(ObjectMotionParse, BadMotionIsAnInputErrorNamingThePathAndRule) {
   EXPECT_NE(errorOf(R"({"keyframes": []})").find("non-empty"), std::string::npos);
   EXPECT_NE(errorOf(R"({"linear_m_s": [1, 2]})").find("/objects/0/motion/linear_m_s"),
             std::string::npos);
-  EXPECT_NE(errorOf(R"({"linear_m_s": [1e999, 0, 0]})").find("/objects/0/motion/linear_m_s"),
+  EXPECT_NE(errorOf(R"({"linear_m_s": [1, "fast", 0]})").find("/objects/0/motion/linear_m_s"),
             std::string::npos);
   EXPECT_NE(errorOf(R"({"linear_m_s": [1, 0, 0], "keyframes": [{"time_s": 0}]})")
                 .find("one kind of motion"),
