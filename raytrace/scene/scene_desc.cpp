@@ -8,6 +8,7 @@
 
 #include <warpcheck/raytrace/io/input_error.h>
 #include <warpcheck/raytrace/io/strict_json.h>
+#include <warpcheck/raytrace/scene/object_motion.h>
 #include <warpcheck/raytrace/render/camera.h>
 
 namespace warpcheck {
@@ -134,7 +135,9 @@ ShadingDesc parseShading(JsonObject o) {
   return s;
 }
 
-ObjectTransform parseTransform(JsonObject o) {
+}  // namespace
+
+ObjectTransform parseObjectTransform(JsonObject o) {
   ObjectTransform t;
   if (o.has("translation_m")) {
     const auto v = o.numbers("translation_m", 3, Range::closed(-kMaxCoordinateM, kMaxCoordinateM));
@@ -156,6 +159,8 @@ ObjectTransform parseTransform(JsonObject o) {
   return t;
 }
 
+namespace {
+
 ObjectDesc parseObject(JsonObject o, const std::string& sceneFile) {
   ObjectDesc d;
   d.jsonPath = o.path();
@@ -165,8 +170,11 @@ ObjectDesc parseObject(JsonObject o, const std::string& sceneFile) {
   if (d.file.empty()) o.fail("file", "must not be empty");
   d.resolvedPath = resolveAgainstScene(d.file, sceneFile);
   d.upAxis = o.choice("up_axis", {"y", "z"}, "y") == "z" ? UpAxis::Z : UpAxis::Y;
-  if (o.has("transform")) d.transform = parseTransform(o.object("transform"));
-  // "motion" belongs to moving objects (a later issue): until then an unknown key.
+  if (o.has("transform")) d.transform = parseObjectTransform(o.object("transform"));
+  if (o.has("motion")) {
+    JsonObject motion = o.object("motion");
+    d.motion = parseObjectMotion(motion);
+  }
   o.finish();
   return d;
 }

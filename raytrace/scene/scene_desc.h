@@ -96,6 +96,27 @@ struct ObjectTransform {
   double scale = 1;                                ///< "scale": in (0, kMaxObjectScale]
 };
 
+/// "motion"."keyframes"[k]: an absolute pose (the keys of "transform") at `time_s`.
+struct ObjectKeyframe {
+  double timeS = 0;
+  ObjectTransform pose;
+};
+
+/// "motion" of an object; absent = Static.
+///  - Velocity: "linear_m_s" moves the origin, "angular_deg_s" rotates about the object's
+///    origin, both in world axes; "transform" is the pose at t = 0:
+///    translation(t) = translation + v·t, R(t) = exp(t·[ω]×) · R(q).
+///  - Keyframes: "keyframes" (strictly increasing time_s) replace "transform": translation and
+///    scale interpolated linearly, rotation by slerp (shortest arc); before the first and after
+///    the last key the pose holds.
+struct ObjectMotion {
+  enum class Kind { Static, Velocity, Keyframes } kind = Kind::Static;
+  std::array<double, 3> linearMS{0, 0, 0};     ///< "linear_m_s"
+  std::array<double, 3> angularDegS{0, 0, 0};  ///< "angular_deg_s"
+  std::vector<ObjectKeyframe> keyframes;       ///< "keyframes"
+  bool moves() const { return kind != Kind::Static; }
+};
+
 /// "objects"[k]: a mesh read from `file` by assimp (mesh_loader.h), placed by `transform`.
 struct ObjectDesc {
   std::string name;          ///< "name": unique within the scene
@@ -103,6 +124,7 @@ struct ObjectDesc {
   std::string resolvedPath;  ///< relative paths resolved against the scene file's directory
   UpAxis upAxis = UpAxis::Y;  ///< "up_axis"
   ObjectTransform transform;  ///< "transform"
+  ObjectMotion motion;        ///< "motion" (optional: static; object_motion.h)
   std::string jsonPath;       ///< "/objects/k", for messages about this object
 };
 
@@ -121,6 +143,13 @@ struct SceneDesc {
   /// The scene's seed for metadata: the procedural terrain seed, else the forest seed, else 0.
   uint64_t seed() const;
 };
+
+class JsonObject;
+
+/// Reads and checks a "transform" object (or a keyframe's transform keys): translation within
+/// ±kMaxCoordinateM, rotation_xyzw a unit quaternion within kUnitQuaternionTolerance
+/// (normalised), scale in (0, kMaxObjectScale]; then finish() (unknown keys are errors).
+ObjectTransform parseObjectTransform(JsonObject o);
 
 /// Parses and strictly validates a scene description (InputError naming `file`, the JSON path,
 /// the value and the rule). Reads no other file.
