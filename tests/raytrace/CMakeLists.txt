@@ -12,3 +12,10 @@ warpcheck_test(test_render warpcheck::raytrace render/test_render.cpp)
 warpcheck_test(test_shading warpcheck::raytrace render/test_shading.cpp)
 warpcheck_test(test_foreign_text warpcheck::raytrace io/test_foreign_text.cpp)
 warpcheck_test(test_object_motion warpcheck::raytrace scene/test_object_motion.cpp)
+find_program(WARPCHECK_PYTHON3 python3)
+if(WARPCHECK_PYTHON3)
+  add_test(NAME make_assets_reproduces_scenes_assets
+    COMMAND ${CMAKE_COMMAND} -DPYTHON=${WARPCHECK_PYTHON3} -DSOURCE=${PROJECT_SOURCE_DIR}
+            -DOUT=${CMAKE_CURRENT_BINARY_DIR}/make_assets_out
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/scene/check_assets.cmake)
+endif()
