@@ -19,3 +19,4 @@ target_compile_definitions(test_cli_hostile_warps PRIVATE
   WARPCHECK_HOSTILE_PLUGIN="$<TARGET_FILE:warpcheck_plugin_hostile>"
   WARPCHECK_EXAMPLE_PLUGIN="$<TARGET_FILE:warpcheck_example_plugin>")
 add_dependencies(test_cli_hostile_warps warpcheck_plugin_hostile warpcheck_example_plugin)
+warpcheck_test(test_cli_moving_objects warpcheck::report test_cli_moving_objects.cpp)
