@@ -1,6 +1,6 @@
 find_package(benchmark REQUIRED)
 # Benchmarks are built, not run by ctest (speed is never asserted in a test, docs/design.md §7).
-foreach(b bench_render bench_flow)
+foreach(b bench_render bench_flow bench_moving)
   add_executable(${b} ${b}.cpp)
   target_link_libraries(${b} PRIVATE warpcheck::flow benchmark::benchmark warpcheck_warnings)
   target_compile_definitions(${b} PRIVATE WARPCHECK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
