@@ -22,6 +22,7 @@
 #include <mutex>
 #include <optional>
 #include <string_view>
+#include <unordered_map>
 
 #include <warpcheck/raytrace/io/image_io.h>
 #include <warpcheck/raytrace/io/input_error.h>
@@ -267,6 +268,64 @@ MeshCheck checkMesh(const aiScene& scene, unsigned index) {
   return check;
 }
 
+/// One assimp mesh's vertices as the parts hold them: the corners its triangles reference, each
+/// distinct (position, UV) once — bit-equal ones merged, in order of first reference — and its
+/// triangles re-indexed to them. (assimp's JoinIdenticalVertices does the same but compares
+/// every attribute and takes four times as long as the whole import without it.)
+struct Welded {
+  std::vector<uint32_t> vertices;     ///< assimp vertex index of each kept vertex
+  std::vector<glm::uvec3> triangles;  ///< indices into `vertices`
+};
+
+Welded weld(const aiMesh& mesh) {
+  struct Key {
+    std::array<uint32_t, 5> bits;
+    bool operator==(const Key& o) const { return bits == o.bits; }
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      uint64_t h = 0x9E3779B97F4A7C15ull;
+      for (uint32_t b : k.bits) {  // SplitMix64's finaliser per word
+        h ^= b;
+        h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+        h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+        h ^= h >> 31;
+      }
+      return size_t(h);
+    }
+  };
+  const auto bitsOf = [](float f) {
+    uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return b;
+  };
+  const aiVector3D* uvs = mesh.mTextureCoords[0];
+  Welded w;
+  std::vector<uint32_t> remap(mesh.mNumVertices, UINT32_MAX);
+  std::unordered_map<Key, uint32_t, KeyHash> byKey;
+  byKey.reserve(mesh.mNumVertices);
+  w.triangles.reserve(mesh.mNumFaces);
+  for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+    const aiFace& face = mesh.mFaces[f];
+    if (face.mNumIndices != 3) continue;
+    glm::uvec3 t;
+    for (int c = 0; c < 3; ++c) {
+      const unsigned v = face.mIndices[c];  // < mNumVertices (checkMesh)
+      if (remap[v] == UINT32_MAX) {
+        const aiVector3D& p = mesh.mVertices[v];
+        const Key key{{bitsOf(p.x), bitsOf(p.y), bitsOf(p.z), uvs ? bitsOf(uvs[v].x) : 0u,
+                       uvs ? bitsOf(uvs[v].y) : 0u}};
+        const auto [it, fresh] = byKey.emplace(key, uint32_t(w.vertices.size()));
+        if (fresh) w.vertices.push_back(v);
+        remap[v] = it->second;
+      }
+      t[c] = remap[v];
+    }
+    w.triangles.push_back(t);
+  }
+  return w;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Materials and textures.
 
@@ -480,8 +539,8 @@ class MaterialReader {
 
 const aiScene* importScene(Assimp::Importer& importer, CheckedIOSystem& io,
                            const std::string& path) {
-  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+  const unsigned flags =
+      aiProcess_Triangulate | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
   // No bone "skeleton meshes" invented for files without meshes.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_NO_SKELETON_MESHES, true);
   const aiScene* scene = nullptr;
@@ -537,6 +596,10 @@ Mesh buildMesh(const aiScene& scene, const std::string& path, UpAxis upAxis) {
     }
     checks[m] = checkMesh(scene, m);
   }
+  std::vector<Welded> welded(scene.mNumMeshes);
+  for (unsigned m = 0; m < scene.mNumMeshes; ++m) {
+    if (checks[m].triangles > 0) welded[m] = weld(*scene.mMeshes[m]);
+  }
 
   // Instances (node hierarchy flattened) and their totals, capped before anything is copied.
   std::vector<Instance> instances;
@@ -547,7 +610,7 @@ Mesh buildMesh(const aiScene& scene, const std::string& path, UpAxis upAxis) {
     dropped += c.dropped;
     if (c.triangles == 0) continue;
     triangles += c.triangles;
-    vertices += scene.mMeshes[inst.meshIndex]->mNumVertices;
+    vertices += welded[inst.meshIndex].vertices.size();
     if (triangles > kMaxMeshTriangles || vertices > kMaxMeshVertices) {
       problem(
           fmt::format("more than {} triangles or {} vertices once its nodes are flattened "
@@ -582,8 +645,9 @@ Mesh buildMesh(const aiScene& scene, const std::string& path, UpAxis upAxis) {
     if (checks[inst.meshIndex].triangles == 0) continue;
     const size_t material = std::min<size_t>(am.mMaterialIndex, mesh.materials.size() - 1);
     MeshPart& part = byMaterial[material];
+    const Welded& w = welded[inst.meshIndex];
     const size_t base = part.positions.size();
-    for (unsigned v = 0; v < am.mNumVertices; ++v) {
+    for (const uint32_t v : w.vertices) {
       const aiVector3D& p = am.mVertices[v];
       const glm::dvec4 q = inst.transform * glm::dvec4(double(p.x), double(p.y), double(p.z), 1.0);
       const glm::dvec3 z = upAxis == UpAxis::Y ? glm::dvec3(q.x, -q.z, q.y) : glm::dvec3(q);
@@ -599,7 +663,7 @@ Mesh buildMesh(const aiScene& scene, const std::string& path, UpAxis upAxis) {
     }
     if (hasUvs[material]) {
       if (am.mTextureCoords[0] != nullptr) {
-        for (unsigned v = 0; v < am.mNumVertices; ++v) {
+        for (const uint32_t v : w.vertices) {
           const aiVector3D& t = am.mTextureCoords[0][v];
           part.uvs.emplace_back(t.x, 1.0f - t.y);  // assimp's v = 0 is the bottom row
         }
@@ -607,13 +671,7 @@ Mesh buildMesh(const aiScene& scene, const std::string& path, UpAxis upAxis) {
         part.uvs.resize(part.positions.size(), glm::vec2(0.0f));
       }
     }
-    for (unsigned f = 0; f < am.mNumFaces; ++f) {
-      const aiFace& face = am.mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      part.triangles.emplace_back(uint32_t(base + face.mIndices[0]),
-                                  uint32_t(base + face.mIndices[1]),
-                                  uint32_t(base + face.mIndices[2]));
-    }
+    for (const glm::uvec3& t : w.triangles) part.triangles.push_back(glm::uvec3(base) + t);
   }
   for (size_t k = 0; k < byMaterial.size(); ++k) {
     if (byMaterial[k].triangles.empty()) continue;

@@ -20,8 +20,10 @@
 ///   embedded ("*k", aiScene::mTextures: compressed PNG/JPEG/… decoded by OpenImageIO, or raw
 ///   BGRA texels) or an external file relative to the mesh file; integer samples are sRGB
 ///   decoded to linear (srgbToLinear), float samples taken as linear; alpha is ignored.
+/// - Vertices: per assimp mesh, the corners its triangles reference, bit-equal (position, UV)
+///   pairs merged, in order of first reference (unreferenced vertices are dropped).
 /// - Deterministic: the same file gives the same Mesh bit for bit (assimp's Triangulate,
-///   JoinIdenticalVertices, SortByPType and ValidateDataStructure steps; no threads).
+///   SortByPType and ValidateDataStructure steps; no threads).
 ///
 /// Every file assimp opens (the mesh file, an OBJ's .mtl, a glTF's .bin) and every external
 /// texture gets the input-file checks first (raytrace/io/input_file.h): a regular file of at
