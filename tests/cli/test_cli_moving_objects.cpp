@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -81,7 +82,7 @@ TEST_F(CliMovingObjectsTest, DatasetCarriesMotionVectorsSceneFlowAndBackwardFlow
   const Frame f1 = readFrameExr(path("ds/frames/000001.exr"));
   ASSERT_EQ(f1.mvU.size(), f1.pixelCount());
 
-  const flowio::FlowExrContent pair = flowio::readFlowExr(path("ds/flow/000000-000001.exr"));
+  const FlowExrContent pair = readFlowExr(path("ds/flow/000000-000001.exr"));
   ASSERT_EQ(pair.sceneFlowX.size(), pair.gt.pixelCount());
   ASSERT_EQ(pair.backward.mask.size(), pair.gt.pixelCount());
   size_t cube = 0;
