@@ -282,8 +282,6 @@ std::vector<SceneFileReference> sceneFileReferences(const SceneDesc& desc) {
   if (desc.hasTerrain && desc.terrain.type == TerrainDesc::Type::Heightmap) {
     refs.push_back({"/terrain/file", desc.terrain.heightmap.resolvedPath});
   }
-  // Mesh textures join here once the mesh loader lists them (issue 22).
-  for (const ObjectDesc& object : desc.objects) refs.push_back({object.jsonPath + "/file", object.resolvedPath});
   return refs;
 }
 
@@ -294,9 +292,38 @@ void copyFileInto(const std::string& from, const fs::path& to) {
   writeFileAtomically(to.string(), bytes);
 }
 
+/// The deepest directory holding every one of `files` (absolute, normalised).
+fs::path commonDirectory(const std::vector<std::string>& files) {
+  fs::path common = fs::absolute(fs::path(files.front())).lexically_normal().parent_path();
+  for (const std::string& f : files) {
+    const fs::path dir = fs::absolute(fs::path(f)).lexically_normal().parent_path();
+    while (!common.empty() && dir.lexically_relative(common).string().rfind("..", 0) == 0)
+      common = common.parent_path();
+  }
+  return common;
+}
+
+/// Object k's mesh and the files it read into `dir`/objects/K/, their layout kept; returns the
+/// mesh's new path relative to `dir`.
+std::string copyObjectFiles(const SceneObject& object, size_t k, const fs::path& dir) {
+  const std::vector<std::string>& files = object.mesh.sourceFiles;
+  const std::string mesh = object.desc->resolvedPath;
+  const fs::path root = commonDirectory(files.empty() ? std::vector<std::string>{mesh} : files);
+  const fs::path into = fs::path("objects") / std::to_string(k);
+  for (const std::string& f : files.empty() ? std::vector<std::string>{mesh} : files) {
+    const fs::path rel = fs::absolute(fs::path(f)).lexically_normal().lexically_relative(root);
+    std::error_code ec;
+    fs::create_directories((dir / into / rel).parent_path(), ec);
+    if (ec) throw RuntimeFailure(fmt::format("cannot create a directory in {}: {}", dir.string(), ec.message()));
+    copyFileInto(f, dir / into / rel);
+  }
+  return (into / fs::absolute(fs::path(mesh)).lexically_normal().lexically_relative(root)).string();
+}
+
 }  // namespace
 
-std::string copySceneIntoDataset(const SceneDesc& desc, const std::string& datasetDir) {
+std::string copySceneIntoDataset(const Scene& scene, const std::string& datasetDir) {
+  const SceneDesc& desc = scene.desc();
   if (desc.file.empty()) return "";
   const fs::path dir = fs::path(datasetDir) / kDatasetSceneDir;
   std::error_code ec;
@@ -318,6 +345,11 @@ std::string copySceneIntoDataset(const SceneDesc& desc, const std::string& datas
     taken.push_back(name);
     copyFileInto(refs[k].path, dir / name);
     json[nlohmann::ordered_json::json_pointer(refs[k].jsonPointer)] = name;
+  }
+  for (size_t k = 0; k < scene.objects().size(); ++k) {
+    const SceneObject& object = scene.objects()[k];
+    json[nlohmann::ordered_json::json_pointer(object.desc->jsonPath + "/file")] =
+        copyObjectFiles(object, k, dir);
   }
   writeFileAtomically((dir / sceneName).string(), json.dump(2) + "\n");
   return std::string(kDatasetSceneDir) + "/" + sceneName;
@@ -375,7 +407,7 @@ void exportDataset(const Scene& scene, const CameraPath& path, const DatasetOpti
   prepareDatasetDirectory(outDir);
   // The dataset's own copy of the scene, so that the directory validates wherever it is moved;
   // first, so that an unreadable referenced file fails before any frame is traced.
-  const std::string sceneCopy = copySceneIntoDataset(scene.desc(), outDir);
+  const std::string sceneCopy = copySceneIntoDataset(scene, outDir);
 
   const std::vector<DatasetPairSpec> pairs = datasetPairs(frameCount, options.refresh);
   const int total = frameCount + int(pairs.size());

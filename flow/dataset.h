@@ -92,17 +92,21 @@ struct SceneFileReference {
   std::string path;
 };
 
-/// Every file `desc` references, in file order: the heightmap; the objects' meshes.
+/// The files `desc` references by a key, in file order: the heightmap. (Objects' meshes and the
+/// files they pull in are copied with their layout: copySceneIntoDataset.)
 std::vector<SceneFileReference> sceneFileReferences(const SceneDesc& desc);
 
 /// The dataset's own copy of its scene (kDatasetSceneDir): `desc.file` copied to
 /// `datasetDir`/scene/<its file name> with every reference of sceneFileReferences copied beside
 /// it and its key rewritten to the copy's name (a second file of the same name gets a "K-"
-/// prefix, K its position in the list), so the copy holds no path outside it. Returns the
+/// prefix, K its position in the list), and object k's mesh with every file it read
+/// (Mesh::sourceFiles: .mtl, .bin, textures) into scene/objects/K/, keeping their paths
+/// relative to the deepest directory holding them all (so the mesh's own relative references
+/// still resolve); the copy holds no path outside it. Returns the
 /// scene file relative to `datasetDir` ("scene/hills.json"); "" when `desc.file` is empty (an
 /// in-memory scene: nothing to copy). InputError naming a file that cannot be read;
 /// RuntimeFailure when a copy cannot be written.
-std::string copySceneIntoDataset(const SceneDesc& desc, const std::string& datasetDir);
+std::string copySceneIntoDataset(const Scene& scene, const std::string& datasetDir);
 inline constexpr const char* kDatasetSceneDir = "scene";
 
 /// Renders every frame of `path` in `scene` and writes the dataset into `outDir` (layout

@@ -14,6 +14,7 @@ namespace warpcheck {
 /// A base-colour texture, decoded to linear RGB (sRGB-encoded files decoded on load).
 struct MeshTexture {
   std::string file;          ///< as referenced by the asset (for messages), or "embedded #k"
+  std::string sourcePath;    ///< the file it was read from; empty for an embedded texture
   int width = 0, height = 0;
   std::vector<float> rgb;    ///< linear RGB, 3 floats per texel, row 0 = v = 0 (top of image)
   /// Nearest texel at (u, v), wrapping (REPEAT, glTF's default sampler): texel
@@ -42,6 +43,9 @@ struct Mesh {
   std::vector<MeshPart> parts;
   std::vector<MeshMaterial> materials;  ///< at least one (a default grey when the file has none)
   std::vector<MeshTexture> textures;
+  /// Every file read to build it — the mesh file, its companions (.mtl, .bin, …) and external
+  /// textures — as opened (resolved paths), sorted, each once: what a dataset copies.
+  std::vector<std::string> sourceFiles;
   size_t triangleCount() const;
   size_t vertexCount() const;
 };

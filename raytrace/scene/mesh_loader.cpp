@@ -124,6 +124,12 @@ class CheckedIOSystem final : public Assimp::IOSystem {
   const std::vector<std::string>& refused() const { return refused_; }
   /// Files assimp asked for that do not exist.
   const std::vector<std::string>& missing() const { return missing_; }
+  /// Files read, in path order.
+  std::vector<std::string> opened() const {
+    std::vector<std::string> paths;
+    for (const auto& [path, data] : cache_) paths.push_back(path);
+    return paths;
+  }
 
  private:
   std::map<std::string, std::shared_ptr<const std::string>> cache_;
@@ -404,6 +410,7 @@ MeshTexture embeddedTexture(const aiTexture& tex, int index) {
 MeshTexture externalTexture(const std::string& reference, const std::string& path) {
   MeshTexture t;
   t.file = reference;
+  t.sourcePath = path;
   ImageFloat image;
   try {
     image = readImageFloat(path);
@@ -692,7 +699,15 @@ Mesh loadMesh(const ObjectDesc& object, const std::string& sceneFile) {
     auto* io = new CheckedIOSystem;  // owned by the importer
     importer.SetIOHandler(io);
     const aiScene* scene = importScene(importer, *io, path);
-    return buildMesh(*scene, path, object.upAxis);
+    Mesh mesh = buildMesh(*scene, path, object.upAxis);
+    mesh.sourceFiles = io->opened();
+    mesh.sourceFiles.push_back(path);
+    for (const MeshTexture& t : mesh.textures)
+      if (!t.sourcePath.empty()) mesh.sourceFiles.push_back(t.sourcePath);
+    std::sort(mesh.sourceFiles.begin(), mesh.sourceFiles.end());
+    mesh.sourceFiles.erase(std::unique(mesh.sourceFiles.begin(), mesh.sourceFiles.end()),
+                           mesh.sourceFiles.end());
+    return mesh;
   } catch (const MeshProblem& e) {
     throw InputError(sceneFile, where, fmt::format("mesh file \"{}\": {}", object.file, e.what));
   }

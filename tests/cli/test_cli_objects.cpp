@@ -4,6 +4,7 @@
 // clear error for "altitude_agl_m" there — and every glTF2/OBJ sample of assimp's test
 // models (Debian package assimp-testmodels) put into a scene either renders or is refused
 // with exit code 2 and a message: none crashes (rc >= 128) or hangs (timeout).
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -143,6 +144,45 @@ TEST_F(CliObjectsTest, DatasetWithoutTerrain) {
   EXPECT_NE(r.err.find("altitude_agl_m"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("no terrain"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(path("ds2/dataset.json")));
+}
+
+// A dataset is self-contained for meshes too: an OBJ with its .mtl and a texture in a
+// subfolder is copied with its layout into DATASET/scene/objects/0/, and the copied scene
+// renders the same frame after the originals are gone.
+TEST_F(CliObjectsTest, DatasetCopiesMeshCompanionsAndTextures) {
+  fs::create_directories(path("assets/tex"));
+  std::string obj = "mtllib cube.mtl\nusemtl painted\n";
+  obj += std::string(kCubeObj).substr(std::string(kCubeObj).find('v'));
+  write("assets/cube.obj", obj);
+  write("assets/cube.mtl", "newmtl painted\nKd 1 1 1\nmap_Kd tex/paint.png\n");
+  const unsigned char texels[4 * 3] = {200, 30, 30, 30, 200, 30, 30, 30, 200, 200, 200, 30};
+  {
+    auto out = OIIO::ImageOutput::create(path("assets/tex/paint.png"));
+    ASSERT_TRUE(out && out->open(path("assets/tex/paint.png"), OIIO::ImageSpec(2, 2, 3, OIIO::TypeDesc::UINT8)));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, texels));
+    out->close();
+  }
+  const std::string scene = write("scene.json", R"({"name": "painted", "objects": [
+    {"name": "cube", "file": "assets/cube.obj", "up_axis": "z", "transform": {"scale": 5}}]})");
+  const std::string pathFile = write("path.json", R"({"name": "still", "fps": 30, "frames": 2,
+    "camera": {"width": 32, "height": 24, "hfov_deg": 40},
+    "start": {"position_m": [0, -20, 0], "heading_deg": 0, "pitch_deg": 0, "roll_deg": 0},
+    "ego_velocity": {"tx_kmh": 3.6}})");
+  RunResult r = run("dataset '" + scene + "' '" + pathFile + "' --out '" + path("ds") + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  for (const char* copied : {"cube.obj", "cube.mtl", "tex/paint.png"})
+    EXPECT_TRUE(fs::exists(path("ds/scene/objects/0/") + copied)) << copied;
+  fs::remove_all(path("assets"));
+  const std::string camera = write("camera.json", kCubeCamera);
+  r = run("render '" + path("ds/scene/scene.json") + "' --camera '" + camera + "' --out '" +
+          path("copy.exr") + "'");
+  ASSERT_EQ(r.exitCode, 0) << r.err;
+  const Frame copy = readFrameExr(path("copy.exr"));
+  const Frame original = readFrameExr(path("ds/frames/000000.exr"));
+  // The same camera as frame 0 and the same (copied) texture: the same colours bit for bit.
+  ASSERT_EQ(copy.rgb.size(), original.rgb.size());
+  EXPECT_EQ(copy.rgb, original.rgb);
+  EXPECT_EQ(copy.object, original.object);
 }
 
 // `run` (an experiment: ground truth with occlusion, every model, metrics, report) on the
