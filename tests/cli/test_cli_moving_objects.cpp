@@ -15,6 +15,7 @@
 #include <warpcheck/raytrace/io/exr_io.h>
 
 #include "cli_runner.h"
+#include "cube_obj.h"
 #include "test_files.h"
 
 namespace warpcheck {
@@ -22,27 +23,7 @@ namespace {
 
 using test::RunResult;
 
-constexpr const char* kCubeObj = R"(v -1 -1 -1
-v 1 -1 -1
-v -1 1 -1
-v 1 1 -1
-v -1 -1 1
-v 1 -1 1
-v -1 1 1
-v 1 1 1
-f 1 3 4
-f 1 4 2
-f 5 6 8
-f 5 8 7
-f 1 2 6
-f 1 6 5
-f 3 7 8
-f 3 8 4
-f 1 5 7
-f 1 7 3
-f 2 4 8
-f 2 8 6
-)";
+using test::kCubeObj;
 
 std::string sceneWithMotion(const std::string& motion) {
   return R"({"name": "moving-cube",

@@ -17,6 +17,7 @@
 #include <warpcheck/raytrace/io/exr_io.h>
 
 #include "cli_runner.h"
+#include "cube_obj.h"
 #include "test_files.h"
 
 namespace warpcheck {
@@ -25,29 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::RunResult;
 
-// The cube [-1, 1]^3 as OBJ (8 vertices, 12 triangles, z up as written).
-constexpr const char* kCubeObj = R"(# unit cube
-v -1 -1 -1
-v  1 -1 -1
-v -1  1 -1
-v  1  1 -1
-v -1 -1  1
-v  1 -1  1
-v -1  1  1
-v  1  1  1
-f 1 3 4
-f 1 4 2
-f 5 6 8
-f 5 8 7
-f 1 2 6
-f 1 6 5
-f 3 7 8
-f 3 8 4
-f 1 5 7
-f 1 7 3
-f 2 4 8
-f 2 8 6
-)";
+using test::kCubeObj;
 
 // The cube scaled 5 at (0, 0, 0), looked at from 20 m south: its south face (y = -5) is at
 // depth 15 over the image centre.
