@@ -126,8 +126,9 @@ ImageFloat readImageFloatMemoryUncaught(std::string_view bytes, const std::strin
   std::erase_if(hint, [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); });
   const std::string proxyName = "memory." + (hint.empty() ? std::string("png") : hint);
   OIIO::Filesystem::IOMemReader reader(bytes.data(), bytes.size());
-  const OIIO::ImageSpec config = readConfig();
-  auto in = OIIO::ImageInput::open(proxyName, &config, &reader);
+  // No config here: with one, OpenImageIO 2.4 no longer reads through the proxy ("could not
+  // open memory.png"). Embedded textures are colour only; their alpha is not read.
+  auto in = OIIO::ImageInput::open(proxyName, nullptr, &reader);
   if (!in) throw InputError(name, "", fmt::format("cannot read image: {}", OIIO::geterror()));
   return readOpenedImage(*in, name, 0, 0);
 }

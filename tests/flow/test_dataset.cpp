@@ -311,7 +311,14 @@ TEST_F(DatasetTest, FlowExrsHoldGroundTruthMaskAndEveryModelChannel) {
                                        "flow.lf.u",
                                        "flow.lf.v",
                                        "flow.lf-incremental.u",
-                                       "flow.lf-incremental.v"};
+                                       "flow.lf-incremental.v",
+                                       // moving-object channels, on every dataset (issue 23)
+                                       "scene_flow.x",
+                                       "scene_flow.y",
+                                       "scene_flow.z",
+                                       "backward.u",
+                                       "backward.v",
+                                       "backward.mask"};
   for (const nlohmann::json& pair : json().at("pairs")) {
     const std::string file = datasetDir() + "/" + pair.at("flow").get<std::string>();
     const std::vector<std::string> names = ExrReader(file).channelNames();

@@ -116,10 +116,10 @@ TEST(SceneObjects, UnknownKeysAndWrongTypesAreRejected) {
   json j = town();
   j["objects"][0]["colour"] = "red";
   expectError(j, "/objects/0/colour", "unknown key");
-  // Moving objects are the next issue: until then "motion" is an unknown key like any other.
+  // "motion" is parsed strictly like every other key (raytrace/scene/object_motion.h).
   j = town();
-  j["objects"][0]["motion"] = {{"linear_m_s", {1, 0, 0}}};
-  expectError(j, "/objects/0/motion", "unknown key");
+  j["objects"][0]["motion"] = {{"linear_m_s", {1, 0, 0}}, {"spin", 1}};
+  expectError(j, "/objects/0/motion/spin", "unknown key");
   j = town();
   j["objects"][0]["transform"]["shear"] = 1;
   expectError(j, "/objects/0/transform/shear", "unknown key");
