@@ -259,16 +259,9 @@ std::unique_ptr<Host> spawnHost(const std::string& exe) {
   }
   posix_spawn_file_actions_adddup2(&actions, sv[1], 0);  // dup2 clears close-on-exec
   posix_spawn_file_actions_adddup2(&actions, shm, kSharedFd);
-  // Its own process group (a hang is killed with everything the plugin started), default signal
-  // dispositions and an empty mask, as for --command programs.
-  sigset_t all, none;
-  sigfillset(&all);
-  sigemptyset(&none);
-  posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawnattr_setsigdefault(&attr, &all);
-  posix_spawnattr_setsigmask(&attr, &none);
-  posix_spawnattr_setflags(&attr,
-                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+  // Its own process group (a hang is killed with everything the plugin started), as for
+  // --command programs.
+  setOwnGroupDefaultSignals(attr);
   std::string arg0 = exe, arg1 = kPluginHostCommand;
   char* argv[] = {arg0.data(), arg1.data(), nullptr};
   auto host = std::make_unique<Host>();

@@ -176,16 +176,7 @@ struct SpawnSetup {
   SpawnSetup(int stderrWrite) {
     posix_spawnattr_init(&attr);
     posix_spawn_file_actions_init(&actions);
-    // Own process group (pgid = the child's pid), so that a timeout kills everything it started;
-    // default signal dispositions and an empty mask whatever warpcheck's threads have.
-    sigset_t all, none;
-    sigfillset(&all);
-    sigemptyset(&none);
-    posix_spawnattr_setpgroup(&attr, 0);
-    posix_spawnattr_setsigdefault(&attr, &all);
-    posix_spawnattr_setsigmask(&attr, &none);
-    posix_spawnattr_setflags(&attr,
-                             POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+    setOwnGroupDefaultSignals(attr);
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
     posix_spawn_file_actions_adddup2(&actions, stderrWrite, 2);
@@ -502,6 +493,17 @@ class SubprocessWarp : public Warp {
 };
 
 }  // namespace
+
+void setOwnGroupDefaultSignals(posix_spawnattr_t& attr) {
+  sigset_t all, none;
+  sigfillset(&all);
+  sigemptyset(&none);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setsigdefault(&attr, &all);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setflags(&attr,
+                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+}
 
 LiveGroup::LiveGroup(pid_t group) {
   for (std::atomic<pid_t>& slot : gLiveGroups) {

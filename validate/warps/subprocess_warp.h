@@ -6,6 +6,7 @@
 #include <warpcheck/validate/warps/command_words.h>
 #include <warpcheck/validate/warps/warp.h>
 
+#include <spawn.h>
 #include <sys/types.h>
 
 #include <atomic>
@@ -53,6 +54,11 @@ void killProgramsOnTermination();
 /// hook of killProgramsOnTermination kills, until release(). release() must come after the
 /// group was killed and before its leader is reaped, so that the hook never signals a group id
 /// the system may have given to someone else.
+/// Sets `attr` so the child starts in a process group of its own (pgid = its pid: a timeout
+/// kills everything it started) with default signal dispositions and an empty signal mask,
+/// whatever warpcheck's threads have. For --command programs and isolated plugin hosts.
+void setOwnGroupDefaultSignals(posix_spawnattr_t& attr);
+
 class LiveGroup {
  public:
   explicit LiveGroup(pid_t group);
