@@ -105,6 +105,7 @@ TEST(PairTruth, TranslatingCubeFlowCoverAndUncover) {
       EXPECT_NEAR(truth.gt.u[k], expected.x - (double(k % w) + 0.5), kFlowTol) << k;
       EXPECT_NEAR(truth.gt.v[k], expected.y - (double(k / w) + 0.5), kFlowTol) << k;
       EXPECT_EQ(truth.gt.mask[k], uint8_t(PixelClass::Visible));
+      // |X' − X|² = 6² m²: float storage of a 6 m vector (~4e-7 m) leaves well under 1e-4.
       EXPECT_NEAR(truth.sceneFlowX[k] * truth.sceneFlowX[k] + truth.sceneFlowY[k] * truth.sceneFlowY[k] +
                       truth.sceneFlowZ[k] * truth.sceneFlowZ[k],
                   36.0, 1e-4);
@@ -153,6 +154,7 @@ TEST(PairTruth, RotatingCubeSceneFlowAndRoundTrip) {
     const glm::dvec3 moved(std::cos(a) * r.x - std::sin(a) * r.y,
                            std::sin(a) * r.x + std::cos(a) * r.y, r.z);
     const glm::dvec3 expected = baseFromWorld * (moved - r);
+    // 1e-4 m: the point comes from a float depth at 60 m (~4e-6 m) and is stored in float.
     EXPECT_NEAR(truth.sceneFlowX[k], expected.x, 1e-4);
     EXPECT_NEAR(truth.sceneFlowY[k], expected.y, 1e-4);
     EXPECT_NEAR(truth.sceneFlowZ[k], expected.z, 1e-4);
